@@ -86,7 +86,7 @@ class PredictionRun:
 
     def files(self, directory: Path, formats: tuple[str, ...]) -> dict[Path, str | bytes]:
         """Rendered outputs by path: NAME-pred.{ply,obj,stl,png,json}, NAME-{front,top,side}.csv."""
-        from .export import report_json
+        from .export import checksums, report_json
         from .export.mesh import obj_string, ply_string, stl_string
         from .export.prediction import prediction_png, profiles_csv
 
@@ -107,7 +107,9 @@ class PredictionRun:
             title = f"{stem}: {self.model} model, eps = {self.last.strain:.3f}"
             out[directory / f"{stem}-pred.png"] = prediction_png(self.last, title=title)
         if "json" in formats:
-            out[directory / f"{stem}-pred.json"] = report_json(self.report())
+            # last, listing its siblings: a mixed set of outputs is detectable
+            report = dict(self.report(), outputs=checksums(out))
+            out[directory / f"{stem}-pred.json"] = report_json(report)
         return out
 
     def summary(self) -> str:

@@ -2,13 +2,16 @@
 
 from __future__ import annotations
 
+import signal
 import sys
+import threading
 from pathlib import Path
 
 import click
 
 from . import __version__
 from .errors import InputError, KirigamiError
+from .inputs import printable
 
 FORMATS = ("dxf", "svg", "json", "png")
 
@@ -27,7 +30,9 @@ def _choose(value: str, allowed: tuple[str, ...]) -> tuple[str, ...]:
 _output_dir = click.option(
     "-o",
     "--output-dir",
-    type=click.Path(file_okay=False, path_type=Path),
+    # readable=False: a write-only directory is fine for writing (a permission
+    # problem there is an output error, exit 4, found when writing).
+    type=click.Path(file_okay=False, readable=False, path_type=Path),
     default=Path("."),
     show_default=True,
     help="Directory for the output files (created if missing).",
@@ -63,6 +68,7 @@ class _Group(click.Group):
     """
 
     def main(self, args=None, prog_name=None, complete_var=None, standalone_mode=True, **extra):
+        handlers = _handle_termination()
         try:
             result = super().main(args, prog_name, complete_var, standalone_mode=False, **extra)
         except KirigamiError as exc:
@@ -76,13 +82,50 @@ class _Group(click.Group):
         except click.ClickException as exc:
             _fail(exc.format_message(), exc.exit_code)
         except click.Abort:
-            _fail("aborted", 130)
+            _fail("interrupted", 130)
+        except Terminated as exc:
+            _fail(f"terminated by {signal.Signals(exc.signum).name}", 128 + exc.signum)
+        finally:
+            _restore_handlers(handlers)
         sys.exit(result if isinstance(result, int) else 0)
 
 
 def _fail(message: str, code: int):
-    click.echo(f"kirigami: error: {' '.join(message.split())}", err=True)
+    click.echo(f"kirigami: error: {printable(' '.join(message.split()))}", err=True)
     sys.exit(code)
+
+
+class Terminated(BaseException):
+    """Raised by the SIGTERM/SIGHUP handler, so cleanup runs as for Ctrl-C."""
+
+    def __init__(self, signum: int):
+        super().__init__(signum)
+        self.signum = signum
+
+
+def _raise_terminated(signum, frame):
+    raise Terminated(signum)
+
+
+def _handle_termination() -> dict:
+    """Turn SIGTERM and SIGHUP into :class:`Terminated` (unless they are ignored, as
+    under nohup), so an output set being written is finished or rolled back.
+
+    Returns the previous handlers, for :func:`_restore_handlers`.
+    """
+    previous = {}
+    if threading.current_thread() is not threading.main_thread():
+        return previous  # only the main thread may set handlers
+    for name in ("SIGTERM", "SIGHUP"):
+        signum = getattr(signal, name, None)
+        if signum is not None and signal.getsignal(signum) == signal.SIG_DFL:
+            previous[signum] = signal.signal(signum, _raise_terminated)
+    return previous
+
+
+def _restore_handlers(previous: dict) -> None:
+    for signum, handler in previous.items():
+        signal.signal(signum, handler)
 
 
 @click.group(cls=_Group, context_settings={"help_option_names": ["-h", "--help"]})
@@ -197,7 +240,7 @@ def design(
     and exported as it is.
     """
     from .design import Options, make_design, make_precursor_design
-    from .export import dxf_string, preview_png, report_json, svg_string, write_outputs
+    from .export import checksums, dxf_string, preview_png, report_json, svg_string, write_outputs
     from .fabrication import check_layout, fabrication_options, grip_report, grip_summary
     from .layout import layout_from_precursor
     from .target import PrecursorSpec, check_number, load_document
@@ -244,22 +287,28 @@ def design(
     report = dict(result.report, warnings=[*result.report["warnings"], *fab_warnings])
     if fab.grip_tabs is not None and result.mapping is not None:
         report["grip_tabs"] = grip_report(result.precursor, result.mapping.eps_re, fab.grip_tabs)
-    stem = output_dir / tgt.name
     renderers = {
         "dxf": lambda: dxf_string(layout),
         "svg": lambda: svg_string(layout, stroke_width=stroke_width),
-        "json": lambda: report_json(report),
         "png": lambda: preview_png(layout, title=_title(result)),
     }
-    files = {stem.with_suffix(f".{fmt}"): renderers[fmt]() for fmt in dict.fromkeys(chosen)}
+    files: dict[Path, str | bytes] = {
+        output_dir / f"{tgt.name}.{fmt}": renderers[fmt]()
+        for fmt in dict.fromkeys(chosen)
+        if fmt != "json"
+    }
+    if "json" in chosen:
+        # The report comes last and lists its siblings: a mixed set is detectable.
+        report["outputs"] = checksums(files)
+        files[output_dir / f"{tgt.name}.json"] = report_json(report)
     write_outputs(files)
     if not quiet:
         lines = _summary(result, files).splitlines()
         if "grip_tabs" in report:
             lines.insert(-1, grip_summary(report["grip_tabs"]))
-        click.echo("\n".join(lines))
+        click.echo(printable("\n".join(lines)))
     for warning in report["warnings"]:
-        click.echo(f"kirigami: warning: {warning}", err=True)
+        click.echo(f"kirigami: warning: {printable(warning)}", err=True)
 
 
 def _title(result) -> str:
@@ -416,12 +465,13 @@ def predict(
     """
     from .analysis import run_prediction
     from .export import write_outputs
-    from .target import check_number
+    from .target import MAX_THICKNESS, MIN_THICKNESS, check_number
 
     chosen = _choose(formats, PREDICT_FORMATS)
     check_number(boundary_samples, "--boundary-samples", integer=True, lo=8, hi=1024)
+    if thickness is not None:
+        check_number(thickness, "--thickness", lo=MIN_THICKNESS, hi=MAX_THICKNESS)
     for name, value in (
-        ("--thickness", thickness),
         ("--ribbon-width", ribbon_width),
         ("--cut-width", cut_width),
         ("--boundary-width", boundary_width),
@@ -446,8 +496,8 @@ def predict(
     files = run.files(output_dir, chosen)
     write_outputs(files)
     if not quiet:
-        click.echo(run.summary())
-        click.echo("  wrote " + ", ".join(str(p) for p in files))
+        click.echo(printable(run.summary()))
+        click.echo(printable("  wrote " + ", ".join(str(p) for p in files)))
 
 
 if __name__ == "__main__":  # pragma: no cover

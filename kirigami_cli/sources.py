@@ -6,11 +6,20 @@ where known, the strain it was designed for and the target to compare with.
 
 from __future__ import annotations
 
+import hashlib
 import json
 from dataclasses import dataclass, field
 from pathlib import Path
 
 from .errors import InputError
+from .inputs import (
+    MAX_DXF_BYTES,
+    MAX_REPORT_BYTES,
+    check_name,
+    check_regular_file,
+    read_bytes,
+    read_text,
+)
 from .materials import PRESETS, Material
 from .precursor import Precursor
 from .verify import TargetShape, upper_half
@@ -102,8 +111,7 @@ def load_source(
     if suffix == ".dxf":
         from .dxf_import import read_precursor_dxf
 
-        if not path.is_file():
-            raise InputError(f"DXF file not found: {path}")
+        check_regular_file(path, what="DXF file", limit=MAX_DXF_BYTES)
         mat = _material(material, PRESETS["PET"], "--material")
         precursor = read_precursor_dxf(
             path,
@@ -120,13 +128,15 @@ def load_source(
 
 def _from_report(path: Path, overrides: dict, material, thickness) -> Source:
     from .dxf_import import read_precursor_dxf
+    from .target import check_number
 
+    text = read_text(path, what="design report", limit=MAX_REPORT_BYTES)
     try:
-        report = json.loads(path.read_text(encoding="utf-8"))
-    except FileNotFoundError:
-        raise InputError(f"design report not found: {path}") from None
-    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
-        raise InputError(f"cannot read design report {path.name}: {exc}") from None
+        report = json.loads(text)
+    except (json.JSONDecodeError, RecursionError) as exc:
+        raise InputError(f"cannot read design report {path.name}: {_short(exc)}") from None
+    if not isinstance(report, dict):
+        raise InputError(f"{path.name} is not a kirigami design report (not a JSON object)")
     try:
         sheet = report["sheet"]
         eps = float(report["eps_re"])
@@ -145,17 +155,49 @@ def _from_report(path: Path, overrides: dict, material, thickness) -> Source:
         }
     except (KeyError, TypeError, ValueError) as exc:
         raise InputError(f"{path.name} is not a kirigami design report (missing {exc})") from None
+    # The report names the output files of predict: validate it like a target's name.
+    name = check_name(report.get("name", path.stem), field="name", source=path.name)
+    values = {"eps_re": eps, **{f"sheet.{k}": v for k, v in widths.items()}}
+    values["sheet.thickness_mm"] = mat.default_thickness
+    values["sheet.youngs_modulus_mpa"] = mat.youngs_modulus
+    for key, value in values.items():
+        check_number(value, f"{path.name}: {key}", positive=key != "sheet.cut_width", lo=0.0)
     if material is not None:
         mat = _material(material, mat, "--material")
     widths.update({k: v for k, v in overrides.items() if v is not None})
-    dxf = path.with_suffix(".dxf")
-    if not dxf.is_file():
+    dxf = path.with_name(path.stem + ".dxf")
+    if not dxf.exists():
         raise InputError(f"the report's cut file {dxf.name} is missing beside it")
+    _check_listed(report, path, dxf)
     precursor = read_precursor_dxf(dxf, **widths)
     return Source(
-        report.get("name", path.stem),
+        name,
         precursor,
         mat,
         thickness or mat.default_thickness,
         design_strain=eps,
     )
+
+
+def _check_listed(report: dict, path: Path, dxf: Path) -> None:
+    """Refuse a DXF whose checksum differs from the one its report lists.
+
+    A report is written last and lists the files of its set: a mismatch means the
+    DXF is from another run (one interrupted, or two writing the same name) or
+    was edited since, and the report's eps_re need not belong to it.
+    """
+    listed = report.get("outputs")
+    if not isinstance(listed, dict) or dxf.name not in listed:
+        return  # reports written before checksums were listed
+    data = read_bytes(dxf, what="DXF file", limit=MAX_DXF_BYTES)
+    actual = "sha256:" + hashlib.sha256(data).hexdigest()
+    if listed[dxf.name] != actual:
+        raise InputError(
+            f"{dxf.name} is not the cut file {path.name} was written with (edited since, or "
+            "left by an interrupted or concurrent run): design again, or predict the DXF "
+            "itself with --strain"
+        )
+
+
+def _short(exc: Exception) -> str:
+    return "nested too deeply" if isinstance(exc, RecursionError) else str(exc)

@@ -19,12 +19,17 @@ import numpy as np
 
 from .curves import Arc, CubicBezier, Curve, Line, Polyline, Segment, chain
 from .errors import InputError
+from .inputs import MAX_CSV_BYTES, MAX_TARGET_BYTES, check_name, read_text
 from .materials import PRESETS, Material
 from .tolerances import CURVE_SAMPLES, JOIN_TOL
 
 #: Sizes beyond this (mm) are refused as absurd: no laser bed is a metre and a half.
 MAX_SIZE = 1500.0
 MAX_SAMPLES = 100_000
+#: Sheet thickness range (mm): below a micrometre the bending stiffness underflows
+#: the model's scales; beyond 50 mm nothing is a sheet.
+MIN_THICKNESS = 1e-3
+MAX_THICKNESS = 50.0
 
 
 @dataclass(frozen=True)
@@ -235,12 +240,7 @@ def _points(value: Any, name: str, minimum: int) -> np.ndarray:
 
 def _read_csv(path: Path, name: str) -> np.ndarray:
     """Two numeric columns; a header line and '#' comments are skipped."""
-    try:
-        text = path.read_text(encoding="utf-8")
-    except FileNotFoundError:
-        raise InputError(f"CSV file not found: {path}", field=name) from None
-    except (OSError, UnicodeDecodeError) as exc:
-        raise InputError(f"cannot read CSV file {path}: {exc}", field=name) from None
+    text = read_text(path, what="CSV file", limit=MAX_CSV_BYTES, field=name)
     rows = []
     for lineno, row in enumerate(csv.reader(text.splitlines()), start=1):
         if not row or not "".join(row).strip() or row[0].lstrip().startswith("#"):
@@ -364,7 +364,7 @@ def _sheet(t: _Table) -> Sheet:
             raise InputError("must be >= allowable_strain", field=f"{t.path}.material.limit_strain")
         material = Material(name, youngs, poisson, allowable, limit, None)
     default_t = material.default_thickness if material.default_thickness else ...
-    thickness = t.number("thickness", default_t, hi=50.0)
+    thickness = t.number("thickness", default_t, lo=MIN_THICKNESS, hi=MAX_THICKNESS)
     has_width, has_count = t.has("ribbon_width"), t.has("ribbon_count")
     if has_width and has_count:
         raise InputError(
@@ -392,9 +392,16 @@ def _header(root: _Table, default_name: str) -> tuple[str, str, int]:
     units = root.string("units")
     if units != "mm":
         raise InputError(f"unsupported unit '{units}': target files are in mm", field="units")
-    name = root.string("name", default_name)
-    if not name.strip() or any(c in name for c in "/\\\n"):
-        raise InputError("must be a non-empty single-line name without slashes", field="name")
+    if root.has("name"):
+        name = check_name(root.raw("name"), field="name")
+    else:
+        try:
+            name = check_name(default_name, field="name")
+        except InputError as exc:
+            raise InputError(
+                f'{exc.message} (taken from the file name: set name = "..." in the file)',
+                field="name",
+            ) from None
     description = root.string("description", "")
     samp = root.table("sampling", required=False)
     samples = CURVE_SAMPLES
@@ -560,16 +567,23 @@ def load_target(path: str | Path, overrides: dict | None = None) -> Target:
         Sheet keys to replace (``{"thickness": 0.2}``); ``None`` values are ignored.
     """
     path = Path(path)
+    data = _read_toml(path)
+    return _parse_target_data(path, data, overrides)
+
+
+def _read_toml(path: Path) -> dict:
+    """The TOML document at ``path``, read within the size limit."""
+    text = read_text(path, what="target file", limit=MAX_TARGET_BYTES)
     try:
-        text = path.read_text(encoding="utf-8")
-    except FileNotFoundError:
-        raise InputError(f"target file not found: {path}") from None
-    except (OSError, UnicodeDecodeError) as exc:
-        raise InputError(f"cannot read target file {path}: {exc}") from None
-    try:
-        data = tomllib.loads(text)
+        return tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         raise InputError(f"{path.name} is not valid TOML: {exc}") from None
+    except RecursionError:
+        # tomllib recurses once per nesting level of arrays and inline tables
+        raise InputError(f"{path.name} nests arrays or tables too deeply") from None
+
+
+def _parse_target_data(path: Path, data: dict, overrides: dict | None) -> Target:
     if overrides:
         sheet = data.setdefault("sheet", {})
         if not isinstance(sheet, dict):
@@ -646,12 +660,9 @@ def parse_precursor(data: dict, *, base: Path, default_name: str) -> PrecursorSp
 def load_document(path: str | Path, overrides: dict | None = None) -> Target | PrecursorSpec:
     """Read a TOML file that is either a target or a ``[precursor]`` sheet."""
     path = Path(path)
-    try:
-        data = tomllib.loads(path.read_text(encoding="utf-8"))
-    except (FileNotFoundError, OSError, UnicodeDecodeError, tomllib.TOMLDecodeError):
-        return load_target(path, overrides)  # the same reading, with its messages
+    data = _read_toml(path)
     if not is_precursor_file(data):
-        return load_target(path, overrides)
+        return _parse_target_data(path, data, overrides)
     if overrides:
         sheet = data.setdefault("sheet", {})
         if isinstance(sheet, dict):

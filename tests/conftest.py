@@ -66,3 +66,30 @@ def droplet_outline(length=40.0, width=25.0, n=300):
     """Teardrop with its tip at (length, 0), shape (n, 2) (mm)."""
     t = np.linspace(0.0, 2.0 * np.pi, n, endpoint=False)
     return np.column_stack([length * np.cos(t), width * np.sin(t) * np.sin(t / 2.0)])
+
+
+class CliResult:
+    """Exit code and the two streams of one in-process ``kirigami`` run."""
+
+    def __init__(self, code: int, stdout: str, stderr: str):
+        self.code, self.stdout, self.stderr = code, stdout, stderr
+
+    @property
+    def error_lines(self) -> list[str]:
+        return [line for line in self.stderr.splitlines() if line.startswith("kirigami: error:")]
+
+
+@pytest.fixture
+def cli():
+    """Run ``kirigami ARGS...`` in-process (click's CliRunner): ``cli(*args) -> CliResult``."""
+    from click.testing import CliRunner
+
+    from kirigami_cli.cli import main
+
+    runner = CliRunner()
+
+    def _run(*args) -> CliResult:
+        result = runner.invoke(main, [str(a) for a in args], catch_exceptions=False)
+        return CliResult(result.exit_code, result.stdout, result.stderr)
+
+    return _run

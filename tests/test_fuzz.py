@@ -315,7 +315,7 @@ def test_bad_csv_is_refused_with_its_line(tmp_path, rows, message):
     [
         (b"", r"^units: is required but missing$"),
         (b"\n\n# only a comment\n", r"^units: is required but missing$"),
-        (b"\xff\xfeu\x00n\x00", r"^cannot read target file .*t\.toml: 'utf-8' codec can't decode"),
+        (b"\xff\xfeu\x00n\x00", r"^cannot read target file .*t\.toml: not UTF-8 text \(byte 0\)"),
         ('units = "mm"\nname = "caf\u00e9"\n'.encode("latin-1"), r"^cannot read target file"),
         (b'units = "mm"\n[sheet]\nthickness = 0.1\n[sheet]\n', r"t\.toml is not valid TOML"),
     ],
@@ -329,9 +329,7 @@ def test_unreadable_target_files(tmp_path, content, message):
 
 
 def test_directory_as_target_in_process(tmp_path):
-    with pytest.raises(
-        InputError, match=r"^cannot read target file .*: \[Errno 21\] Is a directory"
-    ):
+    with pytest.raises(InputError, match=r"^cannot read target file .*: it is a directory"):
         load_target(tmp_path)
 
 
@@ -355,7 +353,7 @@ def _command_cases(root: Path):
         ("zero ribbons", [dome, "--ribbon-count", "0"], 2, r"sheet\.ribbon_count: must be > 0"),
         ("csv with nan", [csv_target], 2, r"profile\.csv line 3: not a finite number$"),
         ("empty file", [root / "empty.toml"], 2, r"units: is required but missing$"),
-        ("not utf-8", [root / "latin1.toml"], 2, r"cannot read target file .*'utf-8' codec"),
+        ("not utf-8", [root / "latin1.toml"], 2, r"cannot read target file .*: not UTF-8 text"),
         ("truncated", [root / "broken.toml"], 2, r"(is not valid TOML|is required but missing)"),
         ("directory", [root / "adir.toml"], 2, r"is a directory"),
         ("inf kerf", [dome, "--kerf", "inf"], 2, r"--kerf: must be finite"),

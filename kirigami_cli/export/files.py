@@ -10,14 +10,25 @@ Procedure
 2. Every file is written to a temporary file in its target directory
    (``.<name>.<random>.tmp``), flushed and fsync'ed. Text is encoded as UTF-8
    with ``\\n`` line ends, exactly as given (no newline translation).
+   Before that, each output directory is locked (``flock`` on the directory,
+   so two runs writing into it take turns) and temporaries and backups of the
+   same names left by a killed earlier run are removed.
 3. Existing targets are backed up by a hard link (a copy where the filesystem
    has no hard links) in the same directory, then every temporary is moved into
-   place with :func:`os.replace` (atomic per file).
-4. If anything fails, targets already replaced are restored from their backups,
-   targets that did not exist are removed, and all temporaries are deleted, so
+   place with :func:`os.replace` (atomic per file), in the mapping's order.
+   SIGINT, SIGTERM and SIGHUP are blocked during this step: one arriving is
+   delivered when the set is complete.
+4. If anything fails (or an interrupt arrives while the temporaries are
+   written), targets already replaced are restored from their backups, targets
+   that did not exist are removed, and all temporaries are deleted, so
    pre-existing files are left byte-identical. The error is raised as
    :class:`~kirigami_cli.errors.OutputError` with a one-line message naming the
    path.
+
+What cannot be promised: a SIGKILL or power loss in the middle of step 3 leaves
+some files new and some old (and temporaries, which the next run removes). A
+design report lists its siblings' SHA-256 checksums and is moved into place
+last, so such a mixed set is detected when the report is read back.
 
 New files get the permissions ``0o666 & ~umask`` (like ``open()``), replaced
 files keep their previous mode.
@@ -26,12 +37,15 @@ files keep their previous mode.
 from __future__ import annotations
 
 import contextlib
+import errno
 import os
 import pathlib
 import shutil
+import signal
 import stat
 import tempfile
-from collections.abc import Mapping
+import threading
+from collections.abc import Iterator, Mapping
 
 from ..errors import OutputError
 
@@ -94,13 +108,14 @@ def write_outputs(files: Mapping[pathlib.Path, str | bytes]) -> None:
     ----------
     files : Mapping of path to str or bytes
         Target path and complete contents; str is written as UTF-8 with the
-        line ends it contains. Files are written in the mapping's order.
+        line ends it contains. Files are moved into place in the mapping's order,
+        so a report listing its siblings' checksums should come last.
 
     Raises
     ------
     OutputError
         If any file cannot be written (missing permission, target is a directory,
-        disk full, ...); then no target has changed.
+        disk full, name too long, ...); then no target has changed.
     TypeError
         If a content is neither str nor bytes.
     ValueError
@@ -122,62 +137,73 @@ def write_outputs(files: Mapping[pathlib.Path, str | bytes]) -> None:
             raise ValueError(f"output path given twice: {path}")
         seen.add(key)
         items.append((path, data))
+    if not items:
+        return
 
-    for path, _ in items:
-        if path.is_dir():
-            raise OutputError(f"cannot write {path}: it is a directory")
-
-    umask = _umask()
     created_dirs: list[pathlib.Path] = []
+    current = items[0][0]
+    try:
+        for path, _ in items:
+            current = path
+            if path.is_dir():
+                raise OutputError(f"cannot write {path}: it is a directory")
+            missing = _missing_dirs(path.parent)
+            if missing:
+                path.parent.mkdir(parents=True, exist_ok=True)
+                created_dirs.extend(missing)
+        with _locked(sorted({p.parent for p, _ in items})):
+            _write_locked(items)
+    except BaseException as error:
+        with _signals_deferred():
+            for d in reversed(created_dirs):
+                with contextlib.suppress(OSError):
+                    d.rmdir()
+        if isinstance(error, OSError):
+            raise _fail(current, error) from error
+        raise
+
+
+def _write_locked(items: list[tuple[pathlib.Path, bytes]]) -> None:
+    """Steps 2-4 of the procedure, with the output directories locked."""
+    umask = _umask()
     temps: dict[pathlib.Path, pathlib.Path] = {}
     backups: dict[pathlib.Path, pathlib.Path] = {}
     replaced: list[pathlib.Path] = []
-    current = items[0][0] if items else pathlib.Path()
+    current = items[0][0]
     try:
+        for path, _ in items:
+            current = path
+            _remove_stale(path)
         for path, data in items:
             current = path
-            directory = path.parent
-            missing = _missing_dirs(directory)
-            if missing:
-                directory.mkdir(parents=True, exist_ok=True)
-                created_dirs.extend(missing)
-            with tempfile.NamedTemporaryFile(
-                mode="wb", dir=directory, prefix=f".{path.name}.", suffix=".tmp", delete=False
-            ) as handle:
-                temps[path] = pathlib.Path(handle.name)
+            # Created and recorded with signals blocked: an interrupt can never
+            # leave a temporary whose name this function does not know.
+            with _signals_deferred():
+                fd, name = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+                temps[path] = tmp = pathlib.Path(name)
+            with os.fdopen(fd, "wb") as handle:
                 handle.write(data)
                 handle.flush()
                 os.fsync(handle.fileno())
-            tmp = temps[path]
             # New files get open()'s default permissions, replaced ones keep theirs.
             mode = stat.S_IMODE(path.stat().st_mode) if path.exists() else 0o666 & ~umask
             os.chmod(tmp, mode)
 
-        for path, _ in items:
-            current = path
-            if path.exists():
-                backup = _temp_in(path.parent, path.name, ".bak")
-                backups[path] = backup
-                os.unlink(backup)
-                try:
-                    os.link(path, backup)
-                except OSError:
-                    shutil.copy2(path, backup)
-
-        for path, _ in items:
-            current = path
-            os.replace(temps[path], path)
-            replaced.append(path)
-            del temps[path]
+        # The commit: a handled signal (SIGINT, SIGTERM, SIGHUP) arriving now is
+        # delivered once the whole set is in place or wholly rolled back.
+        where = [current]
+        with _signals_deferred():
+            try:
+                _commit(items, temps, backups, replaced, where)
+            finally:
+                current = where[0]
     except BaseException as error:
-        rollback_error = _rollback(replaced, backups)
-        for tmp in temps.values():
-            _remove(tmp)
-        for backup in backups.values():
-            _remove(backup)
-        for d in reversed(created_dirs):
-            with contextlib.suppress(OSError):
-                d.rmdir()
+        with _signals_deferred():
+            rollback_error = _rollback(replaced, backups)
+            for tmp in temps.values():
+                _remove(tmp)
+            for backup in backups.values():
+                _remove(backup)
         if rollback_error is not None:
             raise OutputError(
                 f"cannot write {current}: {_describe(error)}; restoring "
@@ -187,10 +213,102 @@ def write_outputs(files: Mapping[pathlib.Path, str | bytes]) -> None:
             raise _fail(current, error) from error
         raise
 
+
+def _commit(items, temps, backups, replaced, where: list[pathlib.Path]) -> None:
+    """Back up, then replace every target; ``where[0]`` is the path being worked on."""
+    for path, _ in items:
+        where[0] = path
+        if path.exists():
+            backup = _temp_in(path.parent, path.name, ".bak")
+            backups[path] = backup
+            os.unlink(backup)
+            try:
+                os.link(path, backup)
+            except OSError:
+                shutil.copy2(path, backup)
+    for path, _ in items:
+        where[0] = path
+        os.replace(temps[path], path)
+        replaced.append(path)
+        del temps[path]
+    # Committed: nothing to roll back if a deferred signal is delivered on return.
+    replaced.clear()
     for backup in backups.values():
         _remove(backup)
+    backups.clear()
     for directory in sorted({p.parent for p, _ in items}):
         _fsync_dir(directory)
+
+
+#: Signals whose handlers may run only after a commit: SIGINT raises
+#: KeyboardInterrupt, and the CLI turns SIGTERM and SIGHUP into an exception too.
+_DEFERRED = frozenset(
+    getattr(signal, name) for name in ("SIGINT", "SIGTERM", "SIGHUP") if hasattr(signal, name)
+)
+
+
+@contextlib.contextmanager
+def _signals_deferred() -> Iterator[None]:
+    """Block the handled signals for the duration (they stay pending, then are delivered)."""
+    if not hasattr(signal, "pthread_sigmask") or (
+        threading.current_thread() is not threading.main_thread()
+    ):
+        yield  # Python runs signal handlers in the main thread only
+        return
+    previous = signal.pthread_sigmask(signal.SIG_BLOCK, _DEFERRED)
+    try:
+        yield
+    finally:
+        signal.pthread_sigmask(signal.SIG_SETMASK, previous)
+
+
+@contextlib.contextmanager
+def _locked(directories: list[pathlib.Path]) -> Iterator[None]:
+    """Hold an exclusive advisory lock on each directory (in sorted order: no deadlock).
+
+    Two runs writing into one directory take turns, so the last one's set is what
+    remains, never a mix. The lock is taken on the directory itself, so no lock
+    file is left behind; where the platform has no ``flock`` the writes proceed
+    unlocked.
+    """
+    try:
+        import fcntl
+    except ImportError:  # pragma: no cover - not POSIX
+        yield
+        return
+    fds: list[int] = []
+    try:
+        for directory in directories:
+            fd = os.open(directory, os.O_RDONLY | getattr(os, "O_DIRECTORY", 0))
+            fds.append(fd)
+            try:
+                fcntl.flock(fd, fcntl.LOCK_EX)
+            except OSError as error:
+                # filesystems without flock support (some network mounts)
+                if error.errno not in (errno.ENOLCK, errno.EOPNOTSUPP, errno.EINVAL):
+                    raise
+        yield
+    finally:
+        for fd in fds:
+            os.close(fd)  # closing releases the lock
+
+
+def _remove_stale(path: pathlib.Path) -> None:
+    """Remove temporaries and backups of ``path`` left by a killed earlier run.
+
+    Called with the directory locked, when no other run can own them. They are
+    ``.NAME.XXXXXXXX.tmp`` / ``.bak`` with the 8-character suffix ``tempfile`` makes.
+    """
+    prefix = f".{path.name}."
+    try:
+        names = os.listdir(path.parent)
+    except OSError:
+        return
+    for entry in names:
+        if entry.startswith(prefix) and entry.endswith((".tmp", ".bak")):
+            middle = entry[len(prefix) : -4]
+            if len(middle) == 8 and "." not in middle:
+                _remove(path.parent / entry)
 
 
 def _describe(error: BaseException) -> str:

@@ -9,6 +9,7 @@ newline. NaN and infinities are refused: a NaN in a report is a bug upstream.
 
 from __future__ import annotations
 
+import hashlib
 import json
 import math
 import pathlib
@@ -85,3 +86,16 @@ def report_json(report: Mapping[str, Any], *, significant_digits: int = SIGNIFIC
     plain = _convert(report, "$", int(significant_digits))
     text = json.dumps(plain, sort_keys=True, indent=2, ensure_ascii=False, allow_nan=False)
     return text + "\n"
+
+
+def checksums(files: Mapping[pathlib.Path, str | bytes]) -> dict[str, str]:
+    """``{file name: "sha256:<hex>"}`` of rendered files, for a report that lists them.
+
+    A report written last with its siblings' checksums tells a complete set of
+    outputs from one that an interrupted or concurrent run left mixed.
+    """
+    out = {}
+    for path, content in files.items():
+        data = content.encode("utf-8") if isinstance(content, str) else bytes(content)
+        out[pathlib.Path(path).name] = "sha256:" + hashlib.sha256(data).hexdigest()
+    return out
