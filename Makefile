@@ -11,7 +11,7 @@ DESIGNS  := $(wildcard designs/*.toml)
 OUTPUTS  := $(patsubst designs/%.toml,$(OUT)/%.json,$(DESIGNS))
 SOURCES  := $(shell find kirigami_cli -name '*.py')
 
-.PHONY: demo designs test lint format bench clean speed-accuracy fig3
+.PHONY: demo designs test lint format bench clean speed-accuracy fig3 golden
 
 demo: designs
 
@@ -47,6 +47,12 @@ bench: $(STAMP)
 
 clean:
 	rm -rf $(OUT)
+
+# Refresh the golden reports of the bundled designs, on purpose, after a change
+# meant to alter them (review the diff before committing it).
+golden: $(STAMP)
+	$(BIN)/python tests/test_designs.py --update
+	git diff --stat tests/golden
 
 # Speed against accuracy of the inverse methods (docs/speed-accuracy.png and .csv).
 speed-accuracy: $(STAMP)

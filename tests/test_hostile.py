@@ -451,16 +451,16 @@ def test_an_interrupted_run_leaves_the_old_or_the_new_set(tmp_path_factory, dela
     old = {f"set{k}.bin": b"old" for k in range(6)}
     for name, data in old.items():
         (directory / name).write_bytes(data)
-    proc = subprocess.Popen(
+    with subprocess.Popen(
         [sys.executable, "-c", _WRITER, str(directory)],
         stdout=subprocess.PIPE,
-        stderr=subprocess.PIPE,
+        stderr=subprocess.DEVNULL,
         cwd=ROOT,
-    )
-    assert proc.stdout.readline() == b"ready\n"
-    time.sleep(delay)
-    proc.send_signal(signum)
-    proc.wait(timeout=60)
+    ) as proc:
+        assert proc.stdout.readline() == b"ready\n"
+        time.sleep(delay)
+        proc.send_signal(signum)
+        proc.wait(timeout=60)
     now = {p.name: p.read_bytes() for p in directory.iterdir()}
     assert sorted(now) == sorted(old), f"stray files: {sorted(now)}"
     new = {f"set{k}.bin": bytes([65 + k]) * (4 << 20) for k in range(6)}
@@ -470,23 +470,16 @@ def test_an_interrupted_run_leaves_the_old_or_the_new_set(tmp_path_factory, dela
 def test_sigterm_through_the_command_is_one_line(tmp_path):
     """The CLI turns SIGTERM into a clean exit 143 that leaves nothing behind."""
     exe = Path(sys.executable).with_name("kirigami")
-    proc = subprocess.Popen(
-        [
-            str(exe),
-            "design",
-            str(DESIGNS / "vase.toml"),
-            "-o",
-            str(tmp_path / "o"),
-            "--method",
-            "optimize",
-        ],
-        stdout=subprocess.PIPE,
+    with subprocess.Popen(
+        [str(exe), "design", str(DESIGNS / "vase.toml"), "-o", str(tmp_path / "o")]
+        + ["--method", "optimize"],
+        stdout=subprocess.DEVNULL,
         stderr=subprocess.PIPE,
         text=True,
-    )
-    time.sleep(1.5)  # inside the design, long before any file is written
-    proc.send_signal(signal.SIGTERM)
-    _, err = proc.communicate(timeout=60)
+    ) as proc:
+        time.sleep(1.5)  # inside the design, long before any file is written
+        proc.send_signal(signal.SIGTERM)
+        _, err = proc.communicate(timeout=60)
     assert proc.returncode == 143, err
     assert err.strip().splitlines()[-1] == "kirigami: error: terminated by SIGTERM"
     assert not (tmp_path / "o").exists()
