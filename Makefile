@@ -44,6 +44,7 @@ bench: $(STAMP)
 	$(BIN)/python bench/bench_design.py
 	$(BIN)/python bench/bench_elastica.py
 	$(BIN)/python bench/bench_forward.py
+	$(BIN)/python bench/bench_dxf_import.py
 
 clean:
 	rm -rf $(OUT)

@@ -42,6 +42,28 @@ class PredictionRun:
     def last(self) -> forward.Prediction:
         return self.predictions[-1]
 
+    @property
+    def warnings(self) -> tuple[str, ...]:
+        """One line each: about the input (a DXF's size implausible for its units) and
+        about the result (a peak bending strain past the material's allowable or limit)."""
+        out = list(self.source.warnings)
+        mat = self.source.material
+        worst = max(self.predictions, key=lambda p: p.peak_bending_strain)
+        peak = worst.peak_bending_strain
+        where = f"at eps = {worst.strain:.4g} ({mat.name}, {self.source.thickness:g} mm thick)"
+        if peak > mat.limit_strain:
+            out.append(
+                f"peak bending strain {100 * peak:.3g} % {where} is past the {mat.name} limit "
+                f"of {100 * mat.limit_strain:g} %: ribbons would crease or tear (is the "
+                "thickness right?)"
+            )
+        elif peak > mat.allowable_strain:
+            out.append(
+                f"peak bending strain {100 * peak:.3g} % {where} is above the {mat.name} "
+                f"allowable {100 * mat.allowable_strain:g} %: {mat.overstrain}"
+            )
+        return tuple(out)
+
     def table(self) -> list[dict]:
         """One row per strain: K, its sign, peak bending strain, buckled ribbons."""
         span = float(np.ptp(self.source.precursor.outline[:, 0]))
@@ -69,6 +91,10 @@ class PredictionRun:
             "material": self.source.material.name,
             "thickness_mm": self.source.thickness,
             "design_strain": self.source.design_strain,
+        }
+        if self.source.units is not None:
+            out["dxf_units"] = self.source.units.as_dict()
+        out |= {
             "strains": self.table(),
             "tilt_fallback_ribbons": int(np.count_nonzero(self.last.tilt_fallback)),
         }
@@ -82,6 +108,7 @@ class PredictionRun:
             }
         if self.check is not None:
             out["shape_error_vs_target"] = self.check.as_dict()
+        out["warnings"] = list(self.warnings)
         return out
 
     def files(self, directory: Path, formats: tuple[str, ...]) -> dict[Path, str | bytes]:
@@ -124,6 +151,8 @@ class PredictionRun:
             f"{rows[-1]['buckled_ribbons']}/{rows[-1]['ribbons']} ribbons buckled, "
             f"max apex {rows[-1]['max_apex_height_mm']:.2f} mm",
         ]
+        if self.source.units is not None:
+            lines.append(f"  read the DXF in {self.source.units.describe()}")
         if len(rows) > 1:
             lines.append(f"  swept {len(rows)} strains {rows[0]['strain']:.3g}..{p.strain:.3g}")
         if self.buckling is not None:
@@ -161,8 +190,11 @@ def run_prediction(
     sheet_overrides: dict | None = None,
     boundary_samples: int = forward.DEFAULT_BOUNDARY_SAMPLES,
     buckling: bool = False,
+    dxf_units: str | None = None,
 ) -> PredictionRun:
     """Load ``path`` and predict it at ``strains`` (default: the design's eps_re).
+
+    ``dxf_units`` replaces a DXF's ``$INSUNITS`` (``"mm"``, ``"in"``, ...).
 
     Raises
     ------
@@ -171,7 +203,13 @@ def run_prediction(
     DesignError
         If the model cannot reach a strain.
     """
-    src = load_source(path, sheet_overrides=sheet_overrides, material=material, thickness=thickness)
+    src = load_source(
+        path,
+        sheet_overrides=sheet_overrides,
+        material=material,
+        thickness=thickness,
+        dxf_units=dxf_units,
+    )
     if strains is None:
         if src.design_strain is None:
             raise InputError("a DXF has no design strain: give one", field="--strain")

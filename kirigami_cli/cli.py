@@ -441,6 +441,11 @@ PREDICT_FORMATS = ("ply", "obj", "stl", "csv", "png", "json")
 @click.option(
     "--buckling", is_flag=True, help="Report when each ribbon buckles, and the critical strain."
 )
+@click.option(
+    "--dxf-units",
+    metavar="UNIT",
+    help="Units of a DXF's coordinates (mm, cm, m, in, ...), replacing its $INSUNITS.",
+)
 @click.option("-q", "--quiet", is_flag=True, help="Print nothing on success.")
 def predict(
     source,
@@ -455,6 +460,7 @@ def predict(
     boundary_width,
     boundary_samples,
     buckling,
+    dxf_units,
     quiet,
 ):
     """Predict the 3D shape SOURCE takes when stretched.
@@ -492,12 +498,15 @@ def predict(
         },
         boundary_samples=boundary_samples,
         buckling=buckling,
+        dxf_units=dxf_units,
     )
     files = run.files(output_dir, chosen)
     write_outputs(files)
     if not quiet:
         click.echo(printable(run.summary()))
         click.echo(printable("  wrote " + ", ".join(str(p) for p in files)))
+    for warning in run.warnings:
+        click.echo(f"kirigami: warning: {printable(warning)}", err=True)
 
 
 if __name__ == "__main__":  # pragma: no cover

@@ -75,19 +75,7 @@ def read_bytes(
         reason = "it is a directory" if exc.errno == errno.EISDIR else _reason(exc)
         raise InputError(f"cannot read {what} {path}: {reason}", field=field) from None
     try:
-        info = os.fstat(fd)
-        if stat.S_ISDIR(info.st_mode):
-            raise InputError(f"cannot read {what} {path}: it is a directory", field=field)
-        if not stat.S_ISREG(info.st_mode):
-            raise InputError(
-                f"cannot read {what} {path}: not a regular file ({_kind(info.st_mode)})",
-                field=field,
-            )
-        if info.st_size > limit:
-            raise InputError(
-                f"{what} {path} is {info.st_size / (1 << 20):.1f} MiB; the limit is {_mib(limit)}",
-                field=field,
-            )
+        _check_stat(os.fstat(fd), path, what=what, limit=limit, field=field)
         chunks, total = [], 0
         while True:  # a file that grows while read is still cut at the limit
             chunk = os.read(fd, min(1 << 20, limit + 1 - total))
@@ -132,6 +120,14 @@ def check_regular_file(
         raise InputError(f"{what} not found: {path}", field=field) from None
     except OSError as exc:
         raise InputError(f"cannot read {what} {path}: {_reason(exc)}", field=field) from None
+    _check_stat(info, path, what=what, limit=limit, field=field)
+    return path
+
+
+def _check_stat(
+    info: os.stat_result, path: Path, *, what: str, limit: int, field: str | None
+) -> None:
+    """Refuse anything but a regular file of at most ``limit`` bytes."""
     if stat.S_ISDIR(info.st_mode):
         raise InputError(f"cannot read {what} {path}: it is a directory", field=field)
     if not stat.S_ISREG(info.st_mode):
@@ -143,7 +139,6 @@ def check_regular_file(
             f"{what} {path} is {info.st_size / (1 << 20):.1f} MiB; the limit is {_mib(limit)}",
             field=field,
         )
-    return path
 
 
 def check_name(name: object, *, field: str = "name", source: str | None = None) -> str:

@@ -10,6 +10,7 @@ import hashlib
 import json
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from .errors import InputError
 from .inputs import (
@@ -23,6 +24,9 @@ from .inputs import (
 from .materials import PRESETS, Material
 from .precursor import Precursor
 from .verify import TargetShape, upper_half
+
+if TYPE_CHECKING:
+    from .dxf_entities import DxfUnits
 
 
 @dataclass(frozen=True)
@@ -41,6 +45,11 @@ class Source:
         eps_re of the design, when the input is a design.
     target : TargetShape or None
         The target shape, when the input is a target file.
+    units : DxfUnits or None
+        The length unit a DXF input was read in (``$INSUNITS``, or as given), when
+        the input is a DXF.
+    warnings : tuple of str
+        One line each, about the input (a DXF's size implausible for its units).
     """
 
     name: str
@@ -49,6 +58,8 @@ class Source:
     thickness: float
     design_strain: float | None = None
     target: TargetShape | None = field(default=None, repr=False)
+    units: DxfUnits | None = None
+    warnings: tuple[str, ...] = ()
 
 
 def _material(name: str | None, default: Material, field_name: str) -> Material:
@@ -68,6 +79,7 @@ def load_source(
     sheet_overrides: dict | None = None,
     material: str | None = None,
     thickness: float | None = None,
+    dxf_units: str | None = None,
 ) -> Source:
     """Load a precursor from ``.toml`` (target, designed first), ``.json`` or ``.dxf``.
 
@@ -75,7 +87,8 @@ def load_source(
     report gives material, thickness and eps_re; the DXF the geometry). A bare DXF
     gets the material ``material`` (default PET) and ``thickness`` (default the
     preset's); ribbon and boundary widths are inferred from the drawing unless
-    ``sheet_overrides`` gives them.
+    ``sheet_overrides`` gives them, and ``dxf_units`` (``"mm"``, ``"in"``, ...)
+    replaces the DXF's ``$INSUNITS``.
 
     Raises
     ------
@@ -109,17 +122,25 @@ def load_source(
     if suffix == ".json":
         return _from_report(path, overrides, material, thickness)
     if suffix == ".dxf":
-        from .dxf_import import read_precursor_dxf
+        from .dxf_import import read_dxf_sheet
 
         check_regular_file(path, what="DXF file", limit=MAX_DXF_BYTES)
         mat = _material(material, PRESETS["PET"], "--material")
-        precursor = read_precursor_dxf(
+        sheet = read_dxf_sheet(
             path,
             ribbon_width=overrides.get("ribbon_width"),
             cut_width=overrides.get("cut_width") or 0.0,
             boundary_width=overrides.get("boundary_width"),
+            units=dxf_units,
         )
-        return Source(path.stem, precursor, mat, thickness or mat.default_thickness or 0.127)
+        return Source(
+            path.stem,
+            sheet.precursor,
+            mat,
+            thickness or mat.default_thickness or 0.127,
+            units=sheet.units,
+            warnings=sheet.warnings,
+        )
     raise InputError(
         f"cannot analyse '{path.name}': give a target (.toml), a design report (.json) "
         "or a DXF of a parallel-cut sheet (.dxf)"
@@ -140,12 +161,14 @@ def _from_report(path: Path, overrides: dict, material, thickness) -> Source:
     try:
         sheet = report["sheet"]
         eps = float(report["eps_re"])
+        # a preset's strain limits where the report names one (a report gives none)
+        preset = PRESETS.get(str(sheet["material"]).upper())
         mat = Material(
             sheet["material"],
             float(sheet["youngs_modulus_mpa"]),
             float(sheet["poisson"]),
-            1.0,
-            1.0,
+            preset.allowable_strain if preset else 1.0,
+            preset.limit_strain if preset else 1.0,
             float(sheet["thickness_mm"]),
         )
         widths = {

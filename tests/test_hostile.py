@@ -224,21 +224,9 @@ def test_a_link_to_dev_zero_named_dxf_is_not_not_found(cli, tmp_path):
 
 
 def test_csv_segment_from_a_device_or_too_large(cli, tmp_path):
-    text = textwrap.dedent(
-        """
-        units = "mm"
-        name = "csv"
-        [backbone]
-        segments = [{ type = "csv", file = "FILE" }]
-        [geodesic]
-        apex_to_chord = 0.5
-        [sheet]
-        thickness = 0.127
-        ribbon_width = 1.5
-        cut_width = 0.2
-        boundary_width = 1.5
-        """
-    )
+    arc = DOME.splitlines()[5]
+    assert arc.startswith("segments = [{ type = \"arc\"")
+    text = DOME.replace(arc, 'segments = [{ type = "csv", file = "FILE" }]')
     target = tmp_path / "t.toml"
     target.write_text(text.replace("FILE", "/dev/zero"), encoding="utf-8")
     result = cli("design", target, "--no-verify", "-o", tmp_path / "o")
@@ -483,3 +471,68 @@ def test_sigterm_through_the_command_is_one_line(tmp_path):
     assert proc.returncode == 143, err
     assert err.strip().splitlines()[-1] == "kirigami: error: terminated by SIGTERM"
     assert not (tmp_path / "o").exists()
+
+
+# -- messages that tell the truth ------------------------------------------------------
+
+
+def test_an_absurd_thickness_is_warned_about_in_predict(cli, tmp_path):
+    """A 10 mm PET sheet once printed a 93 % bending strain and nothing else."""
+    result = cli(
+        "predict",
+        DESIGNS / "fig1" / "circle.toml",
+        "--strain",
+        "0.3",
+        "--thickness",
+        "10",
+        "-o",
+        tmp_path,
+        "--format",
+        "json",
+    )
+    assert result.code == 0, result.stderr
+    warnings = [ln for ln in result.stderr.splitlines() if ln.startswith("kirigami: warning:")]
+    assert len(warnings) == 1 and "past the PET limit of 10 %" in warnings[0]
+    report = json.loads((tmp_path / "fig1-circle-pred.json").read_text())
+    assert report["warnings"] == [warnings[0].removeprefix("kirigami: warning: ")]
+    result = cli("predict", DESIGNS / "fig1" / "circle.toml", "--strain", "0.3", "-o", tmp_path)
+    assert "warning" not in result.stderr
+
+
+def _sheet_dxf_in_default_units(path: Path) -> None:
+    """A 40 x 20 sheet drawn in mm by a script that never set units (ezdxf stamps m)."""
+    import ezdxf
+
+    doc = ezdxf.new()
+    msp = doc.modelspace()
+    msp.add_lwpolyline([(0, 0), (40, 0), (40, 20), (0, 20)], close=True)
+    for k in range(1, 20):
+        msp.add_line((2.0 * k, 2.0), (2.0 * k, 18.0))
+    doc.saveas(path)
+
+
+def test_a_dxf_in_ezdxfs_default_metres_is_warned_about_and_can_be_overridden(cli, tmp_path):
+    dxf = tmp_path / "sheet.dxf"
+    _sheet_dxf_in_default_units(dxf)
+    result = cli("predict", dxf, "--strain", "0.05", "-o", tmp_path / "m", "--format", "json")
+    assert result.code == 0, result.stderr
+    assert "read the DXF in m ($INSUNITS 6)" in result.stdout
+    assert "the sheet is 40000 x 20000 mm" in result.stderr
+    report = json.loads((tmp_path / "m" / "sheet-pred.json").read_text())
+    assert report["dxf_units"]["name"] == "m" and report["warnings"]
+    result = cli(
+        "predict",
+        dxf,
+        "--strain",
+        "0.05",
+        "--dxf-units",
+        "mm",
+        "-o",
+        tmp_path / "mm",
+        "--format",
+        "json",
+    )
+    assert result.code == 0, result.stderr
+    assert "warning" not in result.stderr
+    result = cli("predict", dxf, "--strain", "0.05", "--dxf-units", "furlong")
+    assert result.code == 2 and len(result.error_lines) == 1
