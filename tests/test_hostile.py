@@ -225,7 +225,7 @@ def test_a_link_to_dev_zero_named_dxf_is_not_not_found(cli, tmp_path):
 
 def test_csv_segment_from_a_device_or_too_large(cli, tmp_path):
     arc = DOME.splitlines()[5]
-    assert arc.startswith("segments = [{ type = \"arc\"")
+    assert arc.startswith('segments = [{ type = "arc"')
     text = DOME.replace(arc, 'segments = [{ type = "csv", file = "FILE" }]')
     target = tmp_path / "t.toml"
     target.write_text(text.replace("FILE", "/dev/zero"), encoding="utf-8")
@@ -536,3 +536,17 @@ def test_a_dxf_in_ezdxfs_default_metres_is_warned_about_and_can_be_overridden(cl
     assert "warning" not in result.stderr
     result = cli("predict", dxf, "--strain", "0.05", "--dxf-units", "furlong")
     assert result.code == 2 and len(result.error_lines) == 1
+
+
+def test_a_directory_that_cannot_be_opened_is_locked_through_a_file(tmp_path, monkeypatch):
+    """Mode 0333 (write, no read): the lock falls back to a lock file; the write succeeds."""
+    real_open = os.open
+
+    def no_read_dir(path, flags, *args, **kwargs):
+        if os.fspath(path) == os.fspath(tmp_path) and not flags & (os.O_WRONLY | os.O_RDWR):
+            raise PermissionError(13, "Permission denied")
+        return real_open(path, flags, *args, **kwargs)
+
+    monkeypatch.setattr(files_module.os, "open", no_read_dir)
+    write_outputs({tmp_path / "a.dxf": "new"})
+    assert sorted(os.listdir(tmp_path)) == [files_module.LOCK_FILE, "a.dxf"]

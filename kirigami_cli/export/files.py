@@ -262,14 +262,19 @@ def _signals_deferred() -> Iterator[None]:
         signal.pthread_sigmask(signal.SIG_SETMASK, previous)
 
 
+#: Lock file used only where the output directory cannot be opened for reading.
+LOCK_FILE = ".kirigami.lock"
+
+
 @contextlib.contextmanager
 def _locked(directories: list[pathlib.Path]) -> Iterator[None]:
     """Hold an exclusive advisory lock on each directory (in sorted order: no deadlock).
 
     Two runs writing into one directory take turns, so the last one's set is what
     remains, never a mix. The lock is taken on the directory itself, so no lock
-    file is left behind; where the platform has no ``flock`` the writes proceed
-    unlocked.
+    file is left behind (except in a directory this process may write but not
+    read, where :data:`LOCK_FILE` is locked instead); where the platform has no
+    ``flock`` the writes proceed unlocked.
     """
     try:
         import fcntl
@@ -279,7 +284,12 @@ def _locked(directories: list[pathlib.Path]) -> Iterator[None]:
     fds: list[int] = []
     try:
         for directory in directories:
-            fd = os.open(directory, os.O_RDONLY | getattr(os, "O_DIRECTORY", 0))
+            try:
+                fd = os.open(directory, os.O_RDONLY | getattr(os, "O_DIRECTORY", 0))
+            except PermissionError:
+                # a write-only directory (mode 0333) cannot be opened for reading:
+                # lock a file in it instead, which then stays there
+                fd = os.open(directory / LOCK_FILE, os.O_WRONLY | os.O_CREAT, 0o666)
             fds.append(fd)
             try:
                 fcntl.flock(fd, fcntl.LOCK_EX)
