@@ -56,10 +56,10 @@ def main() -> None:
     print(f"ratio design/bare  : {t_design / t_bare:8.2f}   (aim: <= 1.5)")
     print(f"ratio no-verify    : {t_fast / t_bare:8.2f}")
 
-    from kirigami_cli.design import make_design
-    from kirigami_cli.export import dxf_string, report_json, svg_string
-    from kirigami_cli.layout import layout_from_precursor
-    from kirigami_cli.target import load_target
+    from kirigami_cli.design.pipeline import make_design
+    from kirigami_cli.geometry.layout import layout_from_precursor
+    from kirigami_cli.io.export import dxf_string, report_json, svg_string
+    from kirigami_cli.io.target_file import load_target
 
     for path in sorted((ROOT / "designs").glob("*.toml")):
         times = []

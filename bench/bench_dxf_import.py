@@ -5,7 +5,7 @@ Run:  .venv/bin/python bench/bench_dxf_import.py [--repeats N] [--sizes 1000,500
 Writes DXFs (as text, in memory) of a rectangular sheet with N LINE slits -- once
 with the outline as one closed LWPOLYLINE, once drawn as a chain of 2 N + 2 LINEs
 in shuffled order and directions, as CAD programs export outlines -- and times
-:func:`kirigami_cli.dxf_import.read_precursor_dxf` on each (parsing included).
+:func:`kirigami_cli.io.dxf_import.read_precursor_dxf` on each (parsing included).
 
 Prints, for each size, the best of the repeats, the time per slit, the share
 of it ezdxf's parsing takes alone, and the ratio to the 1,000-slit time of the
@@ -25,7 +25,7 @@ from itertools import pairwise
 
 import ezdxf
 
-from kirigami_cli.dxf_import import read_precursor_dxf
+from kirigami_cli.io.dxf_import import read_precursor_dxf
 
 #: Slit pitch and the sheet's height (mm); the sheet grows along X with N.
 PITCH, HEIGHT, MARGIN = 2.0, 40.0, 3.0

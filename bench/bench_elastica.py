@@ -24,7 +24,7 @@ import time
 import numpy as np
 from scipy import integrate, special
 
-from kirigami_cli import elastica as el
+from kirigami_cli.mechanics import elastica as el
 
 M = float(el.m_from_apex_to_chord(0.5))  # a semicircle-like ribbon, h/c = 1/2
 LENGTH = 40.0  # mm

@@ -34,11 +34,13 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 import bench_elastica  # noqa: E402
 
-from kirigami_cli import boundary, elastica, forward  # noqa: E402
-from kirigami_cli.design import make_design  # noqa: E402
-from kirigami_cli.precursor import build_precursor  # noqa: E402
-from kirigami_cli.target import load_target  # noqa: E402
-from kirigami_cli.verify import TargetShape, compare, upper_half  # noqa: E402
+from kirigami_cli import forward  # noqa: E402
+from kirigami_cli.design.pipeline import make_design  # noqa: E402
+from kirigami_cli.design.verify import TargetShape, compare  # noqa: E402
+from kirigami_cli.geometry.outline import upper_half  # noqa: E402
+from kirigami_cli.geometry.precursor import build_precursor  # noqa: E402
+from kirigami_cli.io.target_file import load_target  # noqa: E402
+from kirigami_cli.mechanics import boundary, elastica
 
 VASE = Path(__file__).resolve().parent.parent / "designs" / "vase.toml"
 

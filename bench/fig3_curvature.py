@@ -26,9 +26,9 @@ from pathlib import Path
 
 import numpy as np
 
-from kirigami_cli import boundary, forward
 from kirigami_cli.errors import DesignError
-from kirigami_cli.precursor import build_precursor
+from kirigami_cli.geometry.precursor import build_precursor
+from kirigami_cli.mechanics import boundary, forward
 
 WIDTH = 30.0
 R = 0.5 * WIDTH
@@ -75,7 +75,7 @@ def slope_through_origin(x, y) -> float:
 
 
 def chart(convex, concave, slope, png_path: Path):
-    from kirigami_cli.export.png import figure_png
+    from kirigami_cli.io.export.png import figure_png
 
     def draw(fig):
         for i, (data, name) in enumerate(((convex, "a  convex"), (concave, "b  concave"))):

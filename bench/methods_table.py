@@ -15,9 +15,9 @@ import sys
 import time
 from pathlib import Path
 
-from kirigami_cli.design import Options, make_design
+from kirigami_cli.design.pipeline import Options, make_design
 from kirigami_cli.errors import DesignError
-from kirigami_cli.target import load_target
+from kirigami_cli.io.target_file import load_target
 
 ROOT = Path(__file__).resolve().parent.parent
 

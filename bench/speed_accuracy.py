@@ -37,7 +37,7 @@ REFERENCE_SAMPLES = 128
 
 
 def _target(path: Path, samples: int, ribbon_width: float):
-    from kirigami_cli.target import parse_target
+    from kirigami_cli.io.target_file import parse_target
 
     data = tomllib.loads(path.read_text())
     data["sampling"] = {"samples": samples}
@@ -46,7 +46,7 @@ def _target(path: Path, samples: int, ribbon_width: float):
 
 
 def _measure(target, method: str, boundary_samples: int):
-    from kirigami_cli.design import Options, make_design, verify_design
+    from kirigami_cli.design.pipeline import Options, make_design, verify_design
     from kirigami_cli.errors import DesignError
 
     opts = Options(method=method, verify=False, boundary_samples=boundary_samples)
@@ -125,7 +125,7 @@ def main() -> None:
 def _chart(rows, path: Path) -> None:
     from matplotlib.lines import Line2D
 
-    from kirigami_cli.export.png import figure_png
+    from kirigami_cli.io.export.png import figure_png
 
     names = list(dict.fromkeys(r["target"] for r in rows))
     cols = 3

@@ -9,9 +9,9 @@ from pathlib import Path
 
 import click
 
-from . import __version__
-from .errors import InputError, KirigamiError
-from .inputs import printable
+from kirigami_cli import __version__
+from kirigami_cli.errors import InputError, KirigamiError
+from kirigami_cli.io.inputs import printable
 
 FORMATS = ("dxf", "svg", "json", "png")
 
@@ -239,11 +239,24 @@ def design(
     file with a [precursor] table gives a flat sheet directly and is laid out
     and exported as it is.
     """
-    from .design import Options, make_design, make_precursor_design
-    from .export import checksums, dxf_string, preview_png, report_json, svg_string, write_outputs
-    from .fabrication import check_layout, fabrication_options, grip_report, grip_summary
-    from .layout import layout_from_precursor
-    from .target import PrecursorSpec, check_number, load_document
+    from kirigami_cli.design.fabrication import (
+        check_layout,
+        fabrication_options,
+        grip_report,
+        grip_summary,
+    )
+    from kirigami_cli.design.pipeline import Options, make_design, make_precursor_design
+    from kirigami_cli.design.target import PrecursorSpec
+    from kirigami_cli.geometry.layout import layout_from_precursor
+    from kirigami_cli.io.export import (
+        checksums,
+        dxf_string,
+        preview_png,
+        report_json,
+        svg_string,
+        write_outputs,
+    )
+    from kirigami_cli.io.target_file import check_number, load_document
 
     chosen = _choose(formats, FORMATS) + (("png",) if preview else ())
     for name, value in (("--kerf", kerf), ("--stroke-width", stroke_width)):
@@ -375,7 +388,7 @@ def _strains(value: str) -> list[float]:
     """``0.3`` or ``START:STOP:COUNT`` (inclusive, like numpy.linspace)."""
     import math
 
-    from .target import check_number
+    from kirigami_cli.io.target_file import check_number
 
     parts = value.split(":")
     try:
@@ -469,9 +482,10 @@ def predict(
     [precursor] table, e.g. designs/fig1/), a design report (.json, read with the
     DXF beside it) or any DXF of a parallel-cut sheet.
     """
-    from .analysis import run_prediction
-    from .export import write_outputs
-    from .target import MAX_THICKNESS, MIN_THICKNESS, check_number
+    from kirigami_cli.app.predict_run import run_prediction
+    from kirigami_cli.io.export import write_outputs
+    from kirigami_cli.io.target_file import check_number
+    from kirigami_cli.limits import MAX_THICKNESS, MIN_THICKNESS
 
     chosen = _choose(formats, PREDICT_FORMATS)
     check_number(boundary_samples, "--boundary-samples", integer=True, lo=8, hi=1024)

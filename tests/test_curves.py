@@ -5,8 +5,16 @@ import math
 import numpy as np
 import pytest
 
-from kirigami_cli.curves import Arc, CubicBezier, Curve, Line, Polyline, chain, polyline_length
 from kirigami_cli.errors import InputError
+from kirigami_cli.geometry.curves import (
+    Arc,
+    CubicBezier,
+    Curve,
+    Line,
+    Polyline,
+    chain,
+    polyline_length,
+)
 
 
 def _spacing(points):

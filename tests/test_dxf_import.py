@@ -11,9 +11,9 @@ import ezdxf
 import numpy as np
 import pytest
 
-from kirigami_cli import forward
-from kirigami_cli.dxf_import import JOIN_TOL_DXF, read_dxf_sheet, read_precursor_dxf
 from kirigami_cli.errors import InputError
+from kirigami_cli.io.dxf_import import JOIN_TOL_DXF, read_dxf_sheet, read_precursor_dxf
+from kirigami_cli.mechanics import forward
 
 
 @pytest.fixture(scope="module")
@@ -234,7 +234,7 @@ def _sheet_with_chained_outline(n, seed=0):
 
 def test_joining_end_points_takes_time_linear_in_the_number_of_pieces(monkeypatch):
     """Joining once compared every end with every other: 5,000 slits took 125 s."""
-    from kirigami_cli import dxf_import
+    from kirigami_cli.io import dxf_import
 
     calls = [0]
     near = dxf_import._near
@@ -295,8 +295,8 @@ def _old_chains(pieces):
 @pytest.mark.parametrize("seed", range(40))
 def test_chains_join_exactly_as_a_full_scan_did(seed):
     """Same chains, same points in the same order: outlines read as before, to the bit."""
-    from kirigami_cli.dxf_entities import Piece
-    from kirigami_cli.dxf_import import join_chains
+    from kirigami_cli.io.dxf_entities import Piece
+    from kirigami_cli.io.dxf_import import join_chains
 
     rng = np.random.default_rng(seed)
     corners = rng.uniform(-50, 50, size=(int(rng.integers(3, 9)), 2))
@@ -409,7 +409,7 @@ def test_empty_inputs(tmp_path):
 
 
 def test_text_beyond_the_size_limit(monkeypatch):
-    from kirigami_cli import dxf_entities
+    from kirigami_cli.io import dxf_entities
 
     monkeypatch.setattr(dxf_entities, "MAX_DXF_BYTES", 1000)
     _one_line_error(_sheet(), r"^cannot read DXF: the DXF text is 0\.\d MiB; the limit is")
@@ -485,7 +485,7 @@ def _chain_of_blocks(depth):
 
 
 def test_blocks_nested_deeper_than_the_limit():
-    from kirigami_cli.dxf_entities import MAX_BLOCK_DEPTH
+    from kirigami_cli.io.dxf_entities import MAX_BLOCK_DEPTH
 
     assert len(read_precursor_dxf(_sheet(_chain_of_blocks(MAX_BLOCK_DEPTH))).slits) == 6
     _one_line_error(
@@ -521,7 +521,7 @@ def test_a_missing_block_and_a_huge_minsert():
 
 
 def test_blocks_that_multiply_beyond_the_entity_limit(monkeypatch):
-    from kirigami_cli import dxf_entities
+    from kirigami_cli.io import dxf_entities
 
     monkeypatch.setattr(dxf_entities, "MAX_ENTITIES", 1000)
 
@@ -644,8 +644,8 @@ def test_a_tiny_sheet_is_warned_about():
 
 
 def test_a_dxf_source_carries_units_and_warnings_into_the_prediction(tmp_path):
-    from kirigami_cli.analysis import PredictionRun
-    from kirigami_cli.sources import load_source
+    from kirigami_cli.app.predict_run import PredictionRun
+    from kirigami_cli.app.sources import load_source
 
     path = tmp_path / "sheet.dxf"
     path.write_text(_sheet(units=None), encoding="utf-8")

@@ -1,4 +1,4 @@
-"""Tests of :mod:`kirigami_cli.elastica` against independent references.
+"""Tests of :mod:`kirigami_cli.mechanics.elastica` against independent references.
 
 The closed form is never checked against itself. The references are:
 
@@ -26,8 +26,8 @@ from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 from scipy import integrate, optimize, special
 
-from kirigami_cli import elastica as el
 from kirigami_cli.errors import InputError
+from kirigami_cli.mechanics import elastica as el
 
 EPS = float(np.finfo(float).eps)
 M_TOUCH = el.M_ENDS_TOUCH

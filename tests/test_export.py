@@ -1,4 +1,4 @@
-"""Tests of kirigami_cli.export: DXF, SVG, JSON, PNG writers and atomic file output."""
+"""Tests of kirigami_cli.io.export: DXF, SVG, JSON, PNG writers and atomic file output."""
 
 from __future__ import annotations
 
@@ -20,9 +20,7 @@ from conftest import circle_outline, droplet_outline
 from shapely.geometry import LineString, Polygon
 
 from kirigami_cli.errors import InputError, OutputError
-from kirigami_cli.export import dxf_string, preview_png, report_json, svg_string, write_outputs
-from kirigami_cli.export import files as files_module
-from kirigami_cli.layout import (
+from kirigami_cli.geometry.layout import (
     CUT_OUTER,
     CutLayout,
     CutPath,
@@ -30,7 +28,9 @@ from kirigami_cli.layout import (
     Operation,
     layout_from_precursor,
 )
-from kirigami_cli.precursor import build_precursor
+from kirigami_cli.geometry.precursor import build_precursor
+from kirigami_cli.io.export import dxf_string, preview_png, report_json, svg_string, write_outputs
+from kirigami_cli.io.export import files as files_module
 
 SVG_NS = "{http://www.w3.org/2000/svg}"
 PURE = {"CUT_INNER": "#0000ff", "CUT_OUTER": "#ff0000", "REFERENCE": "#00ff00"}
@@ -259,9 +259,9 @@ def test_outputs_identical_in_fresh_interpreter(droplet_precursor, tmp_path):
         """
         import hashlib, sys
         import numpy as np
-        from kirigami_cli.export import dxf_string, report_json, svg_string
-        from kirigami_cli.layout import layout_from_precursor
-        from kirigami_cli.precursor import build_precursor
+        from kirigami_cli.io.export import dxf_string, report_json, svg_string
+        from kirigami_cli.geometry.layout import layout_from_precursor
+        from kirigami_cli.geometry.precursor import build_precursor
         t = np.linspace(0.0, 2.0 * np.pi, 300, endpoint=False)
         outline = np.column_stack([40.0 * np.cos(t), 25.0 * np.sin(t) * np.sin(t / 2.0)])
         p = build_precursor(outline, ribbon_width=1.5, cut_width=0.4, boundary_width=2.5)

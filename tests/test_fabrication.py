@@ -14,10 +14,7 @@ import pytest
 from conftest import DESIGNS, DOME
 from shapely.geometry import Point, Polygon
 
-from kirigami_cli.design import make_design
-from kirigami_cli.errors import DesignError, InputError
-from kirigami_cli.export import dxf_string
-from kirigami_cli.fabrication import (
+from kirigami_cli.design.fabrication import (
     DEFAULT_MIN_LIGAMENT,
     check_bed_size,
     check_layout,
@@ -25,7 +22,9 @@ from kirigami_cli.fabrication import (
     grip_report,
     parse_bed_size,
 )
-from kirigami_cli.layout import (
+from kirigami_cli.design.pipeline import make_design
+from kirigami_cli.errors import DesignError, InputError
+from kirigami_cli.geometry.layout import (
     CUT_INNER,
     CUT_OUTER,
     CUT_OUTER_COLOR,
@@ -38,8 +37,9 @@ from kirigami_cli.layout import (
     Operation,
     layout_from_precursor,
 )
-from kirigami_cli.precursor import build_precursor
-from kirigami_cli.target import load_target
+from kirigami_cli.geometry.precursor import build_precursor
+from kirigami_cli.io.export import dxf_string
+from kirigami_cli.io.target_file import load_target
 
 NAMES = ["droplet", "vase"]
 

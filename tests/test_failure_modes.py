@@ -12,9 +12,9 @@ from conftest import DESIGNS, DOME
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from kirigami_cli.design import Options, make_design
+from kirigami_cli.design.pipeline import Options, make_design
 from kirigami_cli.errors import DesignError, KirigamiError
-from kirigami_cli.target import load_target, parse_target
+from kirigami_cli.io.target_file import load_target, parse_target
 
 ARC = '[{ type = "arc", center = [0.0, 0.0], radius = 20.0, start_angle = 180.0, end_angle = 0.0 }]'
 FAST = Options(method="affine", boundary_samples=48)
@@ -78,7 +78,7 @@ def test_prediction_far_from_target_is_refused_with_its_place():
 def test_optimize_result_is_on_a_stable_branch():
     """Re-predicting the optimised sheet from a fresh start lands on the same shape:
     the search did not end on a buckled state only its continuation reached."""
-    from kirigami_cli.design import verify_design
+    from kirigami_cli.design.pipeline import verify_design
 
     design = make_design(
         load_target(DESIGNS / "vase.toml"), Options(method="optimize", boundary_samples=48)

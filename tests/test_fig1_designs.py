@@ -6,9 +6,10 @@ import pytest
 from conftest import DESIGNS
 from shapely.geometry import Polygon
 
-from kirigami_cli import forward
-from kirigami_cli.design import make_precursor_design
-from kirigami_cli.target import PrecursorSpec, load_document
+from kirigami_cli.design.pipeline import make_precursor_design
+from kirigami_cli.design.target import PrecursorSpec
+from kirigami_cli.io.target_file import load_document
+from kirigami_cli.mechanics import forward
 
 
 @pytest.mark.parametrize("kind", ["circle", "square", "biconcave"])

@@ -14,15 +14,16 @@ import pytest
 from conftest import DESIGNS
 from shapely.geometry import LineString
 
-from kirigami_cli import boundary, elastica, forward, surface
-from kirigami_cli.design import make_design
-from kirigami_cli.dxf_import import read_precursor_dxf
+from kirigami_cli.design.pipeline import make_design
+from kirigami_cli.design.verify import TargetShape, compare
 from kirigami_cli.errors import DesignError, InputError
-from kirigami_cli.export.mesh import obj_string, ply_string, stl_string
-from kirigami_cli.export.prediction import prediction_png, profiles_csv
-from kirigami_cli.precursor import build_precursor
-from kirigami_cli.target import load_target
-from kirigami_cli.verify import TargetShape, compare, upper_half
+from kirigami_cli.geometry.outline import upper_half
+from kirigami_cli.geometry.precursor import build_precursor
+from kirigami_cli.io.dxf_import import read_precursor_dxf
+from kirigami_cli.io.export.mesh import obj_string, ply_string, stl_string
+from kirigami_cli.io.export.prediction import prediction_png, profiles_csv
+from kirigami_cli.io.target_file import load_target
+from kirigami_cli.mechanics import boundary, elastica, forward, surface
 
 SHEET = forward.PAPER_SHEET
 

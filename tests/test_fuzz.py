@@ -30,12 +30,12 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 from shapely.geometry import Polygon
 
-from kirigami_cli.design import make_design
+from kirigami_cli.design.fabrication import check_layout
+from kirigami_cli.design.pipeline import make_design
 from kirigami_cli.errors import InputError, KirigamiError
-from kirigami_cli.export import report_json
-from kirigami_cli.fabrication import check_layout
-from kirigami_cli.layout import GripTabs, layout_from_precursor
-from kirigami_cli.target import load_target
+from kirigami_cli.geometry.layout import GripTabs, layout_from_precursor
+from kirigami_cli.io.export import report_json
+from kirigami_cli.io.target_file import load_target
 
 BASES = {
     "droplet": (DESIGNS / "droplet.toml").read_text(encoding="utf-8"),

@@ -23,9 +23,9 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from kirigami_cli.errors import InputError
-from kirigami_cli.export import files as files_module
-from kirigami_cli.export import write_outputs
-from kirigami_cli.inputs import MAX_TARGET_BYTES, check_name, printable, read_bytes
+from kirigami_cli.io.export import files as files_module
+from kirigami_cli.io.export import write_outputs
+from kirigami_cli.io.inputs import MAX_TARGET_BYTES, check_name, printable, read_bytes
 
 ROOT = Path(__file__).resolve().parent.parent
 
@@ -411,7 +411,7 @@ _WRITER = textwrap.dedent(
     import sys
     from pathlib import Path
     from kirigami_cli.cli import _handle_termination
-    from kirigami_cli.export.files import write_outputs
+    from kirigami_cli.io.export.files import write_outputs
 
     _handle_termination()
     directory = Path(sys.argv[1])

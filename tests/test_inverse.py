@@ -9,10 +9,11 @@ from scipy.integrate import quad
 from scipy.optimize import brentq
 from shapely.geometry import LineString, Polygon
 
-from kirigami_cli import elastica
+from kirigami_cli.design.inverse import affine_mapping
 from kirigami_cli.errors import DesignError
-from kirigami_cli.inverse import affine_mapping, close_upper_half
-from kirigami_cli.target import load_target
+from kirigami_cli.geometry.outline import close_upper_half
+from kirigami_cli.io.target_file import load_target
+from kirigami_cli.mechanics import elastica
 
 
 def test_round_cross_section_gives_the_documented_eta_y():
@@ -96,7 +97,7 @@ def test_fitted_geodesic_sets_m(write_target):
 
 
 def test_local_isometry_preserves_every_boundary_piece():
-    from kirigami_cli.inverse import local_mapping
+    from kirigami_cli.design.inverse import local_mapping
 
     mp = local_mapping(load_target(DESIGNS / "vase.toml"))
     upper_t = mp.boundary[mp.boundary[:, 1] > 0]
@@ -113,7 +114,7 @@ def test_local_isometry_preserves_every_boundary_piece():
 
 
 def test_local_isometry_fails_at_the_droplets_round_end_and_says_where():
-    from kirigami_cli.inverse import local_mapping
+    from kirigami_cli.design.inverse import local_mapping
 
     with pytest.raises(DesignError, match=r"^local isometry infeasible for x = 7\.9\d*\.\.12 mm"):
         local_mapping(load_target(DESIGNS / "droplet.toml"))

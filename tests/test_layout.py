@@ -1,4 +1,4 @@
-"""Tests of kirigami_cli.layout: the format-neutral cut layout."""
+"""Tests of kirigami_cli.geometry.layout: the format-neutral cut layout."""
 
 from __future__ import annotations
 
@@ -12,7 +12,7 @@ from hypothesis import strategies as st
 from shapely.geometry import LineString, Point, Polygon
 
 from kirigami_cli.errors import InputError
-from kirigami_cli.layout import (
+from kirigami_cli.geometry.layout import (
     CUT_INNER,
     CUT_OUTER,
     REFERENCE,
@@ -24,7 +24,7 @@ from kirigami_cli.layout import (
     layout_from_precursor,
     normalize_ring,
 )
-from kirigami_cli.precursor import build_precursor
+from kirigami_cli.geometry.precursor import build_precursor
 from kirigami_cli.tolerances import OUTPUT_DECIMALS
 
 ROUND_TOL = 0.6 * 10.0**-OUTPUT_DECIMALS

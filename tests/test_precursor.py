@@ -6,7 +6,7 @@ from conftest import circle_outline
 from shapely.geometry import Point, Polygon
 
 from kirigami_cli.errors import DesignError, InputError
-from kirigami_cli.precursor import build_precursor
+from kirigami_cli.geometry.precursor import build_precursor
 
 
 def test_slits_are_parallel_at_constant_pitch_and_end_inside_the_boundary_ribbon():

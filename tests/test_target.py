@@ -7,7 +7,7 @@ import pytest
 from conftest import DESIGNS, DOME
 
 from kirigami_cli.errors import InputError
-from kirigami_cli.target import load_target
+from kirigami_cli.io.target_file import load_target
 
 
 def test_bundled_droplet_parses_to_its_documented_geometry():
@@ -271,14 +271,15 @@ boundary_width = 0.75
     ],
 )
 def test_bad_precursor_file_is_refused(write_target, segments, message):
-    from kirigami_cli.target import load_document
+    from kirigami_cli.io.target_file import load_document
 
     with pytest.raises(InputError, match=message):
         load_document(write_target(PRECURSOR.replace("SEGMENTS", segments)))
 
 
 def test_precursor_file_upper_half_is_mirrored(write_target):
-    from kirigami_cli.target import PrecursorSpec, load_document
+    from kirigami_cli.design.target import PrecursorSpec
+    from kirigami_cli.io.target_file import load_document
 
     spec = load_document(
         write_target(

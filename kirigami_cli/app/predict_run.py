@@ -1,0 +1,236 @@
+"""`kirigami predict` without the command line: load, sweep, and render the results.
+
+Renders strings/bytes only; :func:`kirigami_cli.io.export.write_outputs` writes them.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from kirigami_cli.app.sources import Source, load_source
+from kirigami_cli.design.verify import Verification, compare
+from kirigami_cli.errors import InputError
+from kirigami_cli.mechanics import forward
+
+
+@dataclass(frozen=True)
+class PredictionRun:
+    """Predictions of one source over one or more strains.
+
+    Attributes
+    ----------
+    source : Source
+    model : str
+    predictions : tuple of Prediction
+        One per strain, in the order asked.
+    buckling : BucklingSequence or None
+        Onset strain of every ribbon, when asked for.
+    check : Verification or None
+        The last prediction against the target, when the source has one.
+    """
+
+    source: Source
+    model: str
+    predictions: tuple[forward.Prediction, ...] = field(repr=False)
+    buckling: forward.BucklingSequence | None = field(default=None, repr=False)
+    check: Verification | None = field(default=None, repr=False)
+
+    @property
+    def last(self) -> forward.Prediction:
+        return self.predictions[-1]
+
+    @property
+    def warnings(self) -> tuple[str, ...]:
+        """One line each: about the input (a DXF's size implausible for its units) and
+        about the result (a peak bending strain past the material's allowable or limit)."""
+        out = list(self.source.warnings)
+        mat = self.source.material
+        worst = max(self.predictions, key=lambda p: p.peak_bending_strain)
+        peak = worst.peak_bending_strain
+        where = f"at eps = {worst.strain:.4g} ({mat.name}, {self.source.thickness:g} mm thick)"
+        if peak > mat.limit_strain:
+            out.append(
+                f"peak bending strain {100 * peak:.3g} % {where} is past the {mat.name} limit "
+                f"of {100 * mat.limit_strain:g} %: ribbons would crease or tear (is the "
+                "thickness right?)"
+            )
+        elif peak > mat.allowable_strain:
+            out.append(
+                f"peak bending strain {100 * peak:.3g} % {where} is above the {mat.name} "
+                f"allowable {100 * mat.allowable_strain:g} %: {mat.overstrain}"
+            )
+        return tuple(out)
+
+    def table(self) -> list[dict]:
+        """One row per strain: K, its sign, peak bending strain, buckled ribbons."""
+        span = float(np.ptp(self.source.precursor.outline[:, 0]))
+        rows = []
+        for p in self.predictions:
+            rows.append(
+                {
+                    "strain": p.strain,
+                    "gaussian_curvature_per_mm2": p.gaussian_curvature,
+                    "normalised_curvature": p.gaussian_curvature * (span / 2) ** 2,
+                    "curvature_sign": p.curvature_sign,
+                    "peak_bending_strain": p.peak_bending_strain,
+                    "buckled_ribbons": int(np.count_nonzero(p.buckled)),
+                    "ribbons": int(p.buckled.size),
+                    "max_apex_height_mm": float(np.max(np.abs(p.front_profile()[:, 1]))),
+                    "energy_nmm": p.energy,
+                }
+            )
+        return rows
+
+    def report(self) -> dict:
+        out = {
+            "name": self.source.name,
+            "model": self.model,
+            "material": self.source.material.name,
+            "thickness_mm": self.source.thickness,
+            "design_strain": self.source.design_strain,
+        }
+        if self.source.units is not None:
+            out["dxf_units"] = self.source.units.as_dict()
+        out |= {
+            "strains": self.table(),
+            "tilt_fallback_ribbons": int(np.count_nonzero(self.last.tilt_fallback)),
+        }
+        if self.buckling is not None:
+            # NaN (never buckles within the range) is written as null
+            crit = self.buckling.critical_strain
+            out["buckling"] = {
+                "critical_strain": float(crit) if np.isfinite(crit) else None,
+                "ribbon_x_mm": self.buckling.ribbon_x.tolist(),
+                "onset_strain": [float(v) if np.isfinite(v) else None for v in self.buckling.onset],
+            }
+        if self.check is not None:
+            out["shape_error_vs_target"] = self.check.as_dict()
+        out["warnings"] = list(self.warnings)
+        return out
+
+    def files(self, directory: Path, formats: tuple[str, ...]) -> dict[Path, str | bytes]:
+        """Rendered outputs by path: NAME-pred.{ply,obj,stl,png,json}, NAME-{front,top,side}.csv."""
+        from kirigami_cli.io.export import checksums, report_json
+        from kirigami_cli.io.export.mesh import obj_string, ply_string, stl_string
+        from kirigami_cli.io.export.prediction import prediction_png, profiles_csv
+
+        stem = self.source.name
+        out: dict[Path, str | bytes] = {}
+        need_mesh = any(f in formats for f in ("ply", "obj", "stl"))
+        if need_mesh:
+            verts, faces = self.last.surface_mesh()
+        for fmt, writer in (("ply", ply_string), ("obj", obj_string), ("stl", stl_string)):
+            if fmt in formats:
+                out[directory / f"{stem}-pred.{fmt}"] = writer(verts, faces)
+        if "csv" in formats:
+            for name, text in profiles_csv(self.last).items():
+                out[directory / f"{stem}-{name}.csv"] = text
+            if len(self.predictions) > 1:
+                out[directory / f"{stem}-sweep.csv"] = _sweep_csv(self.table())
+        if "png" in formats:
+            title = f"{stem}: {self.model} model, eps = {self.last.strain:.3f}"
+            out[directory / f"{stem}-pred.png"] = prediction_png(self.last, title=title)
+        if "json" in formats:
+            # last, listing its siblings: a mixed set of outputs is detectable
+            report = dict(self.report(), outputs=checksums(out))
+            out[directory / f"{stem}-pred.json"] = report_json(report)
+        return out
+
+    def summary(self) -> str:
+        p = self.last
+        sign = {1: "dome, K > 0", 0: "cylinder, K ~ 0", -1: "saddle, K < 0"}[p.curvature_sign]
+        rows = self.table()
+        lines = [
+            f"{self.source.name}: eps = {p.strain:.4f} ({self.model} model): K = "
+            f"{p.gaussian_curvature:+.3e} 1/mm^2 "
+            f"({sign}, K R^2 = {rows[-1]['normalised_curvature']:+.3f})",
+            f"  peak bending strain {100 * p.peak_bending_strain:.2f} %, "
+            f"{rows[-1]['buckled_ribbons']}/{rows[-1]['ribbons']} ribbons buckled, "
+            f"max apex {rows[-1]['max_apex_height_mm']:.2f} mm",
+        ]
+        if self.source.units is not None:
+            lines.append(f"  read the DXF in {self.source.units.describe()}")
+        if len(rows) > 1:
+            lines.append(f"  swept {len(rows)} strains {rows[0]['strain']:.3g}..{p.strain:.3g}")
+        if self.buckling is not None:
+            crit = self.buckling.critical_strain
+            lines.append(
+                "  buckling: all ribbons buckled by eps = "
+                + (f"{crit:.4f} (critical strain)" if np.isfinite(crit) else "never in range")
+            )
+        if self.check is not None:
+            e = self.check.error
+            lines.append(
+                f"  against the target: backbone max {e.backbone_max:.3g} mm "
+                f"({e.score:.2f} % of length), rms {e.backbone_rms:.3g} mm"
+            )
+        return "\n".join(lines)
+
+
+def _sweep_csv(rows: list[dict]) -> str:
+    keys = list(rows[0])
+    lines = [",".join(keys)]
+    for r in rows:
+        lines.append(
+            ",".join(f"{r[k]:.9g}" if isinstance(r[k], float) else str(r[k]) for k in keys)
+        )
+    return "\n".join(lines) + "\n"
+
+
+def run_prediction(
+    path,
+    strains: list[float] | None,
+    *,
+    model: str = "energy",
+    material: str | None = None,
+    thickness: float | None = None,
+    sheet_overrides: dict | None = None,
+    boundary_samples: int = forward.DEFAULT_BOUNDARY_SAMPLES,
+    buckling: bool = False,
+    dxf_units: str | None = None,
+) -> PredictionRun:
+    """Load ``path`` and predict it at ``strains`` (default: the design's eps_re).
+
+    ``dxf_units`` replaces a DXF's ``$INSUNITS`` (``"mm"``, ``"in"``, ...).
+
+    Raises
+    ------
+    InputError
+        If no strain is given for a source that has no design strain.
+    DesignError
+        If the model cannot reach a strain.
+    """
+    src = load_source(
+        path,
+        sheet_overrides=sheet_overrides,
+        material=material,
+        thickness=thickness,
+        dxf_units=dxf_units,
+    )
+    if strains is None:
+        if src.design_strain is None:
+            raise InputError("a DXF has no design strain: give one", field="--strain")
+        strains = [src.design_strain]
+    kwargs = {
+        "model": model,
+        "youngs_modulus": src.material.youngs_modulus,
+        "poisson": src.material.poisson,
+        "thickness": src.thickness,
+        "boundary_samples": boundary_samples,
+    }
+    order = np.argsort(strains, kind="stable")
+    # Continuation runs upward in strain; results are returned in the order asked.
+    swept = forward.sweep(src.precursor, [strains[i] for i in order], **kwargs)
+    preds = [None] * len(strains)
+    for k, i in enumerate(order):
+        preds[i] = swept[k]
+    seq = None
+    if buckling:
+        seq = forward.buckling_sequence(src.precursor, max(max(strains), 1e-3), **kwargs)
+    # A target describes the sheet at its design strain only: compare there.
+    at_design = src.design_strain is not None and preds[-1].strain == src.design_strain
+    check = compare(src.target, preds[-1]) if src.target is not None and at_design else None
+    return PredictionRun(src, model, tuple(preds), seq, check)

@@ -1,0 +1,228 @@
+"""What `kirigami predict` can analyse: a target file, a design report, or any DXF.
+
+Each is turned into a :class:`Source`: a precursor plus the sheet's material and,
+where known, the strain it was designed for and the target to compare with.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import TYPE_CHECKING
+
+from kirigami_cli.design.verify import TargetShape
+from kirigami_cli.errors import InputError
+from kirigami_cli.geometry.outline import upper_half
+from kirigami_cli.geometry.precursor import Precursor
+from kirigami_cli.io.inputs import (
+    MAX_DXF_BYTES,
+    MAX_REPORT_BYTES,
+    check_name,
+    check_regular_file,
+    read_bytes,
+    read_text,
+)
+from kirigami_cli.mechanics.materials import PRESETS, Material
+
+if TYPE_CHECKING:
+    from kirigami_cli.io.dxf_entities import DxfUnits
+
+
+@dataclass(frozen=True)
+class Source:
+    """A precursor to analyse.
+
+    Attributes
+    ----------
+    name : str
+        Stem for output files.
+    precursor : Precursor
+    material : Material
+    thickness : float
+        mm.
+    design_strain : float or None
+        eps_re of the design, when the input is a design.
+    target : TargetShape or None
+        The target shape, when the input is a target file.
+    units : DxfUnits or None
+        The length unit a DXF input was read in (``$INSUNITS``, or as given), when
+        the input is a DXF.
+    warnings : tuple of str
+        One line each, about the input (a DXF's size implausible for its units).
+    """
+
+    name: str
+    precursor: Precursor = field(repr=False)
+    material: Material
+    thickness: float
+    design_strain: float | None = None
+    target: TargetShape | None = field(default=None, repr=False)
+    units: DxfUnits | None = None
+    warnings: tuple[str, ...] = ()
+
+
+def _material(name: str | None, default: Material, field_name: str) -> Material:
+    if name is None:
+        return default
+    key = name.upper()
+    if key not in PRESETS:
+        raise InputError(
+            f"unknown material '{name}' (presets: {', '.join(PRESETS)})", field=field_name
+        )
+    return PRESETS[key]
+
+
+def load_source(
+    path: str | Path,
+    *,
+    sheet_overrides: dict | None = None,
+    material: str | None = None,
+    thickness: float | None = None,
+    dxf_units: str | None = None,
+) -> Source:
+    """Load a precursor from ``.toml`` (target, designed first), ``.json`` or ``.dxf``.
+
+    A ``.json`` design report is read with the DXF of the same stem beside it (the
+    report gives material, thickness and eps_re; the DXF the geometry). A bare DXF
+    gets the material ``material`` (default PET) and ``thickness`` (default the
+    preset's); ribbon and boundary widths are inferred from the drawing unless
+    ``sheet_overrides`` gives them, and ``dxf_units`` (``"mm"``, ``"in"``, ...)
+    replaces the DXF's ``$INSUNITS``.
+
+    Raises
+    ------
+    InputError
+        Unknown file type, unreadable file or inconsistent geometry.
+    DesignError
+        If a target file has no working design.
+    """
+    path = Path(path)
+    suffix = path.suffix.lower()
+    overrides = dict(sheet_overrides or {})
+    if suffix == ".toml":
+        from kirigami_cli.design.pipeline import Options, make_design, make_precursor_design
+        from kirigami_cli.design.target import PrecursorSpec
+        from kirigami_cli.io.target_file import load_document
+
+        overrides.update({"material": material, "thickness": thickness})
+        doc = load_document(path, overrides)
+        if isinstance(doc, PrecursorSpec):
+            flat = make_precursor_design(doc)
+            return Source(doc.name, flat.precursor, doc.sheet.material, doc.sheet.thickness)
+        design = make_design(doc, Options(verify=False))
+        mp = design.mapping
+        return Source(
+            name=design.target.name,
+            precursor=design.precursor,
+            material=design.target.sheet.material,
+            thickness=design.target.sheet.thickness,
+            design_strain=mp.eps_re,
+            target=TargetShape(mp.backbone, upper_half(mp.boundary), mp.m),
+        )
+    if suffix == ".json":
+        return _from_report(path, overrides, material, thickness)
+    if suffix == ".dxf":
+        from kirigami_cli.io.dxf_import import read_dxf_sheet
+
+        check_regular_file(path, what="DXF file", limit=MAX_DXF_BYTES)
+        mat = _material(material, PRESETS["PET"], "--material")
+        sheet = read_dxf_sheet(
+            path,
+            ribbon_width=overrides.get("ribbon_width"),
+            cut_width=overrides.get("cut_width") or 0.0,
+            boundary_width=overrides.get("boundary_width"),
+            units=dxf_units,
+        )
+        return Source(
+            path.stem,
+            sheet.precursor,
+            mat,
+            thickness or mat.default_thickness or 0.127,
+            units=sheet.units,
+            warnings=sheet.warnings,
+        )
+    raise InputError(
+        f"cannot analyse '{path.name}': give a target (.toml), a design report (.json) "
+        "or a DXF of a parallel-cut sheet (.dxf)"
+    )
+
+
+def _from_report(path: Path, overrides: dict, material, thickness) -> Source:
+    from kirigami_cli.io.dxf_import import read_precursor_dxf
+    from kirigami_cli.io.target_file import check_number
+
+    text = read_text(path, what="design report", limit=MAX_REPORT_BYTES)
+    try:
+        report = json.loads(text)
+    except (json.JSONDecodeError, RecursionError) as exc:
+        raise InputError(f"cannot read design report {path.name}: {_short(exc)}") from None
+    if not isinstance(report, dict):
+        raise InputError(f"{path.name} is not a kirigami design report (not a JSON object)")
+    try:
+        sheet = report["sheet"]
+        eps = float(report["eps_re"])
+        # a preset's strain limits where the report names one (a report gives none)
+        preset = PRESETS.get(str(sheet["material"]).upper())
+        mat = Material(
+            sheet["material"],
+            float(sheet["youngs_modulus_mpa"]),
+            float(sheet["poisson"]),
+            preset.allowable_strain if preset else 1.0,
+            preset.limit_strain if preset else 1.0,
+            float(sheet["thickness_mm"]),
+        )
+        widths = {
+            "ribbon_width": float(sheet["ribbon_width_mm"]),
+            "cut_width": float(sheet["cut_width_mm"]),
+            "boundary_width": float(sheet["boundary_width_mm"]),
+        }
+    except (KeyError, TypeError, ValueError) as exc:
+        raise InputError(f"{path.name} is not a kirigami design report (missing {exc})") from None
+    # The report names the output files of predict: validate it like a target's name.
+    name = check_name(report.get("name", path.stem), field="name", source=path.name)
+    values = {"eps_re": eps, **{f"sheet.{k}": v for k, v in widths.items()}}
+    values["sheet.thickness_mm"] = mat.default_thickness
+    values["sheet.youngs_modulus_mpa"] = mat.youngs_modulus
+    for key, value in values.items():
+        check_number(value, f"{path.name}: {key}", positive=key != "sheet.cut_width", lo=0.0)
+    if material is not None:
+        mat = _material(material, mat, "--material")
+    widths.update({k: v for k, v in overrides.items() if v is not None})
+    dxf = path.with_name(path.stem + ".dxf")
+    if not dxf.exists():
+        raise InputError(f"the report's cut file {dxf.name} is missing beside it")
+    _check_listed(report, path, dxf)
+    precursor = read_precursor_dxf(dxf, **widths)
+    return Source(
+        name,
+        precursor,
+        mat,
+        thickness or mat.default_thickness,
+        design_strain=eps,
+    )
+
+
+def _check_listed(report: dict, path: Path, dxf: Path) -> None:
+    """Refuse a DXF whose checksum differs from the one its report lists.
+
+    A report is written last and lists the files of its set: a mismatch means the
+    DXF is from another run (one interrupted, or two writing the same name) or
+    was edited since, and the report's eps_re need not belong to it.
+    """
+    listed = report.get("outputs")
+    if not isinstance(listed, dict) or dxf.name not in listed:
+        return  # reports written before checksums were listed
+    data = read_bytes(dxf, what="DXF file", limit=MAX_DXF_BYTES)
+    actual = "sha256:" + hashlib.sha256(data).hexdigest()
+    if listed[dxf.name] != actual:
+        raise InputError(
+            f"{dxf.name} is not the cut file {path.name} was written with (edited since, or "
+            "left by an interrupted or concurrent run): design again, or predict the DXF "
+            "itself with --strain"
+        )
+
+
+def _short(exc: Exception) -> str:
+    return "nested too deeply" if isinstance(exc, RecursionError) else str(exc)

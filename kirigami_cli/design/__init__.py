@@ -1,0 +1,1 @@
+"""Inverse design: the target, the mappings, refinement, verification, fabrication checks."""

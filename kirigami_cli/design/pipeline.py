@@ -1,0 +1,430 @@
+"""One design end to end: target -> mapping -> precursor -> report.
+
+Pure numerics and geometry: no click, no file formats (see :mod:`kirigami_cli.io.export`).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field, replace
+
+import numpy as np
+
+from kirigami_cli import __version__
+from kirigami_cli.design.inverse import Mapping, affine_mapping, local_mapping
+from kirigami_cli.design.target import Target
+from kirigami_cli.errors import DesignError, InputError
+from kirigami_cli.geometry.precursor import Precursor, build_precursor, inner_region
+from kirigami_cli.mechanics import elastica
+
+
+@dataclass(frozen=True)
+class Design:
+    """A finished design.
+
+    Attributes
+    ----------
+    target : Target
+    mapping : Mapping
+    precursor : Precursor
+    report : dict
+        JSON-ready summary (see :func:`design_report`).
+    warnings : tuple of str
+        Things the user should know that do not stop the design.
+    verification : Verification or None
+        The forward model's prediction at eps_re against the target.
+    notes : tuple of str
+        What the method did (e.g. which method ``auto`` picked, and why).
+    """
+
+    target: Target
+    mapping: Mapping
+    precursor: Precursor = field(repr=False)
+    report: dict = field(repr=False)
+    warnings: tuple[str, ...] = ()
+    verification: object = field(default=None, repr=False)
+    notes: tuple[str, ...] = ()
+
+
+def ribbon_width_for_count(
+    outline: np.ndarray, count: int, cut_width: float, boundary_width: float
+):
+    """Ribbon width (mm) that lays ``count`` ribbons across the sheet.
+
+    Matches the slit layout of :func:`build_precursor`: ``count + 1`` slits at pitch
+    ``p`` with one ribbon width of material before the first and after the last,
+    so ``(count + 2) p = span + cut_width``.
+    """
+    from shapely.geometry import Polygon
+
+    x0, _, x1, _ = inner_region(Polygon(outline), boundary_width).bounds
+    pitch = (x1 - x0 + cut_width) / (count + 2)
+    width = pitch - cut_width
+    if width <= 0:
+        raise DesignError(
+            f"{count} ribbons do not fit: with {cut_width:g} mm cuts the ribbons would be "
+            f"{width:.3g} mm wide"
+        )
+    return width
+
+
+METHODS = ("affine", "local", "optimize", "auto")
+
+#: Default shape tolerance of ``auto``: max backbone deviation, % of target length.
+DEFAULT_TOLERANCE = 3.0
+
+#: A verified design whose prediction misses the target backbone by more than this
+#: (% of target length) is refused: the file would not make the shape.
+DEFAULT_MAX_ERROR = 20.0
+
+#: Grip travel (mm) below which a stretch cannot be applied with control: a
+#: nearly flat target needs almost no strain, and a few hundredths of a millimetre
+#: of slack in the grips would decide the shape.
+MIN_GRIP_TRAVEL = 0.2
+
+
+@dataclass(frozen=True)
+class Options:
+    """How to design: inverse method, verification, and the forward model's resolution.
+
+    Attributes
+    ----------
+    method : str
+        ``affine`` (paper Eq. 8), ``local`` (per-piece isometry), ``optimize``
+        (outline refined against the energy model) or ``auto`` (the cheapest of
+        these that meets ``tolerance``).
+    verify : bool
+        Run the energy-based forward model on the precursor at eps_re.
+    tolerance : float
+        Max backbone deviation (% of target length) ``auto`` aims for.
+    boundary_samples : int
+        Boundary segments per half in the forward model.
+    max_error : float
+        Refuse a verified design whose max backbone deviation exceeds this
+        (% of target length).
+    """
+
+    method: str = "affine"
+    verify: bool = True
+    tolerance: float = DEFAULT_TOLERANCE
+    boundary_samples: int = 128
+    max_error: float = DEFAULT_MAX_ERROR
+
+
+def make_design(target: Target, options: Options | None = None) -> Design:
+    """Design the precursor of ``target``.
+
+    Raises
+    ------
+    DesignError
+        If the target has no working design with the chosen method.
+    """
+    opts = options or Options()
+    if opts.method not in METHODS:
+        raise InputError(f"unknown method '{opts.method}' (use {', '.join(METHODS)})", "--method")
+    if opts.method == "auto":
+        return _auto(target, opts)
+    mapping, precursor, check, notes = _run_method(target, opts.method, opts)
+    _check_error(check, opts, mapping.method)
+    return _finish(target, mapping, precursor, check, notes)
+
+
+def _check_error(check, opts: Options, method: str) -> None:
+    """Refuse a design whose own prediction misses the target (e.g. a cone)."""
+    if check is None or check.error.score <= opts.max_error:
+        return
+    err = check.error
+    raise DesignError(
+        f"the {method} design does not make the target: its predicted ribbon apexes miss "
+        f"the backbone by up to {err.backbone_max:.3g} mm ({err.score:.1f} % of the "
+        f"length, limit {opts.max_error:g} %) at x = {err.backbone_max_x:.4g} mm; "
+        "straight ribbons cannot follow this shape closely (try --method optimize)"
+    )
+
+
+def _check_strain(mapping: Mapping) -> None:
+    """Refuse a strain too small to apply: the target is nearly flat."""
+    span = float(np.ptp(mapping.outline[:, 0]))
+    travel = mapping.eps_re * span
+    if travel < MIN_GRIP_TRAVEL:
+        raise DesignError(
+            f"the required strain eps_re = {mapping.eps_re:.3g} moves the grips only "
+            f"{travel:.3g} mm (minimum {MIN_GRIP_TRAVEL:g} mm): the target is too flat to "
+            "pop up under control; raise its apex or cross-section height"
+        )
+
+
+def _builder(target: Target, outline_for_width: np.ndarray):
+    sheet = target.sheet
+    width = sheet.ribbon_width
+    if width is None:
+        width = ribbon_width_for_count(
+            outline_for_width, sheet.ribbon_count, sheet.cut_width, sheet.boundary_width
+        )
+    min_len = sheet.min_slit_length if sheet.min_slit_length else 4.0 * width
+
+    def build(outline: np.ndarray, slit_x: np.ndarray | None = None) -> Precursor:
+        return build_precursor(
+            outline,
+            ribbon_width=width,
+            cut_width=sheet.cut_width,
+            boundary_width=sheet.boundary_width,
+            min_slit_length=min_len,
+            slit_x=slit_x,
+        )
+
+    return build
+
+
+def _material_kwargs(target: Target) -> dict:
+    sheet = target.sheet
+    return {
+        "youngs_modulus": sheet.material.youngs_modulus,
+        "poisson": sheet.material.poisson,
+        "thickness": sheet.thickness,
+    }
+
+
+def verify_design(design: Design, boundary_samples: int = 128):
+    """Predict a finished design afresh at its eps_re and compare it with its target.
+
+    Returns
+    -------
+    Verification
+    """
+    from kirigami_cli.design.verify import TargetShape, verify
+    from kirigami_cli.geometry.outline import upper_half
+
+    mp = design.mapping
+    return verify(
+        TargetShape(mp.backbone, upper_half(mp.boundary), mp.m),
+        design.precursor,
+        mp.eps_re,
+        boundary_samples=boundary_samples,
+        **_material_kwargs(design.target),
+    )
+
+
+def _run_method(target: Target, method: str, opts: Options):
+    """One inverse method: (mapping, precursor, verification or None, notes)."""
+    mapping = local_mapping(target) if method == "local" else affine_mapping(target)
+    _check_strain(mapping)
+    build = _builder(target, mapping.outline)
+    notes: list[str] = []
+    if not opts.verify and method != "optimize":
+        return mapping, build(mapping.outline), None, notes
+    # Imported only here: the forward model needs scipy.optimize, ~0.4 s to import.
+    from kirigami_cli.design.verify import TargetShape, verify
+    from kirigami_cli.geometry.outline import upper_half
+
+    shape = TargetShape(mapping.backbone, upper_half(mapping.boundary), mapping.m)
+    kwargs = _material_kwargs(target)
+    if method == "optimize":
+        from kirigami_cli.design.refine import refine
+
+        result = refine(
+            shape,
+            mapping.outline,
+            mapping.eps_re,
+            build,
+            boundary_samples=opts.boundary_samples,
+            **kwargs,
+        )
+        mapping = replace(
+            mapping,
+            method="optimize",
+            outline=result.precursor.outline,
+            eps_re=result.strain,
+            eta_x=1.0 / (1.0 + result.strain),
+        )
+        notes.append(
+            f"refined in {result.evaluations} forward solves: max backbone deviation "
+            + " -> ".join(f"{h:.2f}" for h in result.history)
+            + " % of length"
+        )
+        return mapping, result.precursor, result.verification, notes
+    precursor = build(mapping.outline)
+    check = verify(
+        shape, precursor, mapping.eps_re, boundary_samples=opts.boundary_samples, **kwargs
+    )
+    return mapping, precursor, check, notes
+
+
+def _auto(target: Target, opts: Options) -> Design:
+    """The cheapest method whose verified shape error meets the tolerance."""
+    tried = []
+    best = None
+    for method in ("affine", "local", "optimize"):
+        try:
+            mapping, precursor, check, notes = _run_method(
+                target, method, replace(opts, verify=True)
+            )
+        except DesignError as exc:
+            tried.append({"method": method, "refused": str(exc)})
+            continue
+        score = check.error.score
+        tried.append({"method": method, "backbone_max_percent": score})
+        if best is None or score < best[0]:
+            best = (score, mapping, precursor, check, notes)
+        if score <= opts.tolerance:
+            reason = (
+                f"auto picked {method}: max backbone deviation {score:.2f} % <= tolerance "
+                f"{opts.tolerance:g} %"
+                + ("" if method == "affine" else " (cheaper methods did not meet it)")
+            )
+            return _finish(target, mapping, precursor, check, notes + [reason], tried)
+    if best is None:
+        raise DesignError("no inverse method works for this target: " + tried[-1]["refused"])
+    score, mapping, precursor, check, notes = best
+    _check_error(check, opts, mapping.method)
+    reason = (
+        f"auto picked {mapping.method}: no method met the tolerance {opts.tolerance:g} %; "
+        f"this one came closest ({score:.2f} %)"
+    )
+    return _finish(target, mapping, precursor, check, notes + [reason], tried, warn=True)
+
+
+def _finish(target, mapping, precursor, check, notes, tried=None, warn=False) -> Design:
+    report, warnings = design_report(target, mapping, precursor, check)
+    report["verification"] = None if check is None else check.as_dict()
+    report["notes"] = list(notes)
+    if tried is not None:
+        report["methods_tried"] = tried
+    if warn:
+        warnings.append(notes[-1])
+        report["warnings"] = list(warnings)
+    return Design(target, mapping, precursor, report, tuple(warnings), check, tuple(notes))
+
+
+def make_precursor_design(spec) -> Design:
+    """Lay out a flat sheet given directly (a ``[precursor]`` file): no target, no eps_re.
+
+    Parameters
+    ----------
+    spec : PrecursorSpec
+    """
+    sheet = spec.sheet
+    width = sheet.ribbon_width
+    if width is None:
+        width = ribbon_width_for_count(
+            spec.outline, sheet.ribbon_count, sheet.cut_width, sheet.boundary_width
+        )
+    precursor = build_precursor(
+        spec.outline,
+        ribbon_width=width,
+        cut_width=sheet.cut_width,
+        boundary_width=sheet.boundary_width,
+        min_slit_length=sheet.min_slit_length or width,
+    )
+    report = {
+        "kirigami_cli_version": __version__,
+        "name": spec.name,
+        "kind": "precursor",
+        **layout_report(precursor, sheet),
+        "warnings": [],
+    }
+    return Design(spec, None, precursor, report)
+
+
+def layout_report(precursor: Precursor, sheet) -> dict:
+    """The part of a report that describes the cut sheet (mm)."""
+    ribbons = precursor.ribbons
+    width, height = precursor.size
+    mat = sheet.material
+    return {
+        "sheet": {
+            "width_mm": width,
+            "height_mm": height,
+            "bounds_mm": list(precursor.bounds),
+            "material": mat.name,
+            "youngs_modulus_mpa": mat.youngs_modulus,
+            "poisson": mat.poisson,
+            "thickness_mm": sheet.thickness,
+            "ribbon_width_mm": precursor.ribbon_width,
+            "cut_width_mm": precursor.cut_width,
+            "boundary_width_mm": precursor.boundary_width,
+        },
+        "slit_count": len(precursor.slits),
+        "ribbon_count": len(ribbons),
+        "ribbon_lengths_mm": [r.length for r in ribbons],
+        "ribbon_x_mm": [r.x for r in ribbons],
+        "total_cut_length_mm": precursor.total_cut_length,
+    }
+
+
+def design_report(
+    target: Target, mapping: Mapping, precursor: Precursor, check=None
+) -> tuple[dict, list]:
+    """The JSON report of a design, and warnings for the user.
+
+    The peak bending strain is checked against the material: from the verified
+    prediction's own per-ribbon m when ``check`` (a Verification) is given, else
+    estimated with the mapping's m shared by every ribbon (pessimistic: the
+    prediction's short end ribbons buckle less than the geodesic).
+
+    Lengths in mm, strains dimensionless, angles in degrees where named ``_deg``.
+    """
+    sheet = target.sheet
+    ribbons = precursor.ribbons
+    if not ribbons:
+        raise DesignError("the layout has no ribbons between its slits")
+    lengths = np.array([r.length for r in ribbons])
+    # Bending strain scales with 1/length, so short ribbons carry the peak.
+    strains = elastica.peak_bending_strain(mapping.m, lengths, sheet.thickness)
+    source = "estimated with the shared m"
+    ribbon_x = np.array([r.x for r in ribbons])
+    if check is not None:
+        pred = check.prediction
+        strains = elastica.peak_bending_strain(pred.m, pred.length, sheet.thickness)
+        ribbon_x = check.predicted_apex()[:, 0]
+        source = "from the verified prediction"
+    worst = int(np.argmax(strains))
+    peak = float(strains[worst])
+    warnings = []
+    mat = sheet.material
+    if peak > mat.limit_strain:
+        raise DesignError(
+            f"peak bending strain {100 * peak:.2f} % in ribbon {worst} (x = "
+            f"{ribbon_x[worst]:.2f} mm) exceeds the "
+            f"{mat.name} limit of {100 * mat.limit_strain:g} %; use a thinner sheet "
+            "or a larger min_slit_length"
+        )
+    if peak > mat.allowable_strain:
+        warnings.append(
+            f"peak bending strain {100 * peak:.2f} % in ribbon {worst} (x = "
+            f"{ribbon_x[worst]:.2f} mm) is above the {mat.name} allowable "
+            f"{100 * mat.allowable_strain:g} %: {mat.overstrain}"
+        )
+    fit = mapping.geodesic_fit
+    x0 = float(precursor.outline[:, 0].min())
+    x1 = float(precursor.outline[:, 0].max())
+    report = {
+        "kirigami_cli_version": __version__,
+        "name": target.name,
+        "method": mapping.method,
+        "eps_re": mapping.eps_re,
+        "eta_x": mapping.eta_x,
+        "eta_y": mapping.eta_y,
+        "m": mapping.m,
+        "apex_to_chord": mapping.apex_to_chord,
+        "chord_ratio": 1.0 / mapping.eta_y,
+        "end_angle_deg": float(np.degrees(elastica.end_angle(mapping.m))),
+        "geodesic_fit": None
+        if fit is None
+        else {
+            "residual_rms_mm": fit.residual_rms,
+            "residual_max_mm": fit.residual_max,
+            "chord_mm": fit.chord,
+            "n_points": fit.n_points,
+        },
+        "boundary_source": "derived from backbone and geodesic"
+        if mapping.boundary_derived
+        else "given",
+        "grip_distance_mm": {"flat": x1 - x0, "stretched": (x1 - x0) * (1 + mapping.eps_re)},
+        **layout_report(precursor, sheet),
+        "peak_bending_strain": peak,
+        "peak_bending_strain_ribbon": worst,
+        "peak_bending_strain_source": source,
+        "reference": dict(target.reference),
+        "warnings": warnings,
+    }
+    return report, warnings

@@ -1,0 +1,167 @@
+"""The ``optimize`` inverse method: reshape the precursor until its prediction matches.
+
+The paper notes that high accuracy "will need local optimization of the boundary
+curve". We start from the affine precursor and adjust
+
+* its half-width profile, ``Y(x) = Y_0(x) exp(sum_k a_k phi_k(x))`` with piecewise
+  linear hat functions ``phi_k`` on ``nodes`` stations along X (the exponential
+  keeps pointed ends pointed and the outline positive), and
+* the strain, ``eps = eps_0 exp(b)``, with the precursor's X rescaled so that the
+  stretched sheet keeps the target's grip-to-grip length,
+
+minimising, by scipy's trust-region least squares, the deviation of the
+energy-model prediction's ribbon apexes from the target backbone at fixed
+stations. The slit positions are frozen during the search (relative to the
+grips), so no ribbon appears or vanishes between two evaluations: the residual
+stays continuous in the parameters.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from kirigami_cli.design.verify import TargetShape, Verification, verify
+from kirigami_cli.errors import DesignError
+from kirigami_cli.geometry.outline import close_upper_half, upper_half
+from kirigami_cli.geometry.precursor import Precursor
+
+#: Residual of a parameter set the forward model cannot solve (mm): large, finite,
+#: so the trust region shrinks away from it.
+_FAILED = 1e3
+
+
+@dataclass(frozen=True)
+class Refinement:
+    """Result of :func:`refine`.
+
+    Attributes
+    ----------
+    precursor : Precursor
+        The best precursor found.
+    strain : float
+        Its eps_re.
+    verification : Verification
+        Its prediction at eps_re against the target.
+    history : tuple of float
+        Max backbone deviation (% of length): the start, then the result.
+    evaluations : int
+        Forward solves spent.
+    """
+
+    precursor: Precursor = field(repr=False)
+    strain: float
+    verification: Verification
+    history: tuple[float, ...]
+    evaluations: int
+
+
+def _hats(x: np.ndarray, nodes: np.ndarray) -> np.ndarray:
+    """Piecewise-linear hat functions, shape (len(x), len(nodes)); they sum to 1."""
+    eye = np.eye(len(nodes))
+    return np.column_stack([np.interp(x, nodes, eye[k]) for k in range(len(nodes))])
+
+
+def refine(
+    target: TargetShape,
+    outline: np.ndarray,
+    strain: float,
+    build,
+    *,
+    youngs_modulus: float,
+    poisson: float,
+    thickness: float,
+    nodes: int = 6,
+    max_evaluations: int = 80,
+    boundary_samples: int | None = None,
+) -> Refinement:
+    """Refine a precursor so its energy-model prediction meets the target.
+
+    Parameters
+    ----------
+    target : TargetShape
+    outline : ndarray, shape (n, 2)
+        Starting precursor outline (the affine map), mirror-symmetric about y = 0.
+    strain : float
+        Starting eps_re.
+    build : callable
+        ``build(outline, slit_x=None) -> Precursor``: lays the slits with the sheet's
+        parameters (at ``slit_x`` when given).
+    nodes : int
+        Stations of the half-width correction.
+    max_evaluations : int
+        Forward solves the search may spend.
+
+    Raises
+    ------
+    DesignError
+        If the starting precursor cannot be predicted at ``strain``.
+    """
+    from scipy.optimize import least_squares
+
+    kwargs = {"youngs_modulus": youngs_modulus, "poisson": poisson, "thickness": thickness}
+    if boundary_samples is not None:
+        kwargs["boundary_samples"] = boundary_samples
+    upper0 = upper_half(outline)
+    x0, x1 = float(upper0[0, 0]), float(upper0[-1, 0])
+    start = build(outline)
+    slit_frac = (np.array([s.x for s in start.slits]) - x0) / (x1 - x0)
+    basis = _hats(upper0[:, 0], np.linspace(x0, x1, nodes))
+    first = verify(target, start, strain, **kwargs)
+    apex = first.predicted_apex()
+    stations = np.linspace(apex[0, 0], apex[-1, 0], 3 * len(apex))
+    z_target = np.interp(stations, target.backbone[:, 0], target.backbone[:, 1])
+    evaluations = [0]
+    cache: dict[bytes, tuple[Precursor, float, Verification] | None] = {}
+
+    def candidate(p: np.ndarray):
+        key = np.round(p, 12).tobytes()
+        if key in cache:
+            return cache[key]
+        eps = strain * float(np.exp(p[-1]))
+        stretch = (1.0 + strain) / (1.0 + eps)
+        centre = 0.5 * (x0 + x1)
+        xs = centre + (upper0[:, 0] - centre) * stretch
+        ys = upper0[:, 1] * np.exp(basis @ p[:-1])
+        ring = close_upper_half(np.column_stack([xs, ys]))
+        lo, hi = centre + (x0 - centre) * stretch, centre + (x1 - centre) * stretch
+        evaluations[0] += 1
+        try:
+            pre = build(ring, slit_x=lo + slit_frac * (hi - lo))
+            out = (pre, eps, verify(target, pre, eps, **kwargs))
+        except DesignError:
+            out = None
+        cache[key] = out
+        return out
+
+    def residual(p: np.ndarray) -> np.ndarray:
+        got = candidate(p)
+        if got is None:
+            return np.full(stations.size, _FAILED)
+        a = got[2].predicted_apex()
+        return np.interp(stations, a[:, 0], np.abs(a[:, 1])) - z_target
+
+    p0 = np.zeros(nodes + 1)
+    sol = least_squares(
+        residual,
+        p0,
+        method="trf",
+        diff_step=1e-3,
+        x_scale=0.1,
+        bounds=(np.full(nodes + 1, -1.0), np.full(nodes + 1, 1.0)),
+        max_nfev=max(2, max_evaluations // (nodes + 2)),
+        xtol=1e-6,
+        ftol=1e-6,
+    )
+    best = candidate(sol.x)
+    if best is None or best[2].error.score >= first.error.score:
+        return Refinement(start, strain, first, (first.error.score,), evaluations[0])
+    pre, eps, check = best
+    # Lay the slits afresh at the final shape so the cut file follows the sheet's rules.
+    final = build(pre.outline)
+    if len(final.slits) == len(pre.slits):
+        check_final = verify(target, final, eps, **kwargs)
+        if check_final.error.score <= check.error.score:
+            pre, check = final, check_final
+    return Refinement(pre, eps, check, (first.error.score, check.error.score), evaluations[0])

@@ -1,0 +1,85 @@
+"""What a validated target file says: the shape, the sheet, a flat precursor.
+
+Pure data, built by :mod:`kirigami_cli.io.target_file` where the file enters;
+everything downstream trusts it.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from kirigami_cli.mechanics.materials import Material
+
+
+@dataclass(frozen=True)
+class Sheet:
+    """Sheet and cut parameters (mm)."""
+
+    material: Material
+    thickness: float
+    ribbon_width: float | None
+    ribbon_count: int | None
+    cut_width: float
+    boundary_width: float
+    #: Slits shorter than this are not cut (mm); None: 4 ribbon widths, below which
+    #: a ribbon is a plate, not a slender elastica.
+    min_slit_length: float | None = None
+
+
+@dataclass(frozen=True)
+class Target:
+    """A validated target shape.
+
+    Attributes
+    ----------
+    name : str
+    backbone : ndarray, shape (n, 2) or None
+        Ribbon apex profile (x, z) in the X-Z plane, x increasing, z >= 0 (mm).
+    boundary : ndarray, shape (n, 2) or None
+        Deformed outline in the X-Y plane (mm): the upper half (y >= 0, x increasing)
+        unless ``boundary_closed``.
+    boundary_closed : bool
+        True if ``boundary`` is a whole closed outline (last point == first).
+    apex_to_chord : float or None
+        h/c of the representative geodesic, when given as a number.
+    geodesic : ndarray, shape (n, 2) or None
+        Sampled representative geodesic (y, z), a full cross-section, when given as a curve.
+    sheet : Sheet
+    samples : int
+        Arc-length samples per curve.
+    reference : dict
+        Published values to compare with (``[reference]``: ``eps_re``, ``source``),
+        printed beside ours; empty if the file gives none.
+    """
+
+    name: str
+    description: str
+    backbone: np.ndarray | None = field(repr=False)
+    boundary: np.ndarray | None = field(repr=False)
+    boundary_closed: bool
+    apex_to_chord: float | None
+    geodesic: np.ndarray | None = field(repr=False)
+    sheet: Sheet
+    samples: int
+    source: str = ""
+    reference: dict = field(default_factory=dict)
+
+
+@dataclass(frozen=True)
+class PrecursorSpec:
+    """A flat sheet given directly (the paper's basic precursors, or any outline).
+
+    Attributes
+    ----------
+    name : str
+    outline : ndarray, shape (n, 2)
+        Closed outline in the X-Y plane, first point not repeated (mm).
+    sheet : Sheet
+    """
+
+    name: str
+    description: str
+    outline: np.ndarray = field(repr=False)
+    sheet: Sheet

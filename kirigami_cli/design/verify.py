@@ -1,0 +1,128 @@
+"""Check a design by running the forward model on its own precursor (MODEL.md section 5).
+
+The precursor is stretched to its eps_re by the forward model, and the predicted
+backbone, outline and surface are compared with the target's.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+from shapely.geometry import Polygon
+
+from kirigami_cli.design.metrics import ShapeError, shape_error, target_surface
+from kirigami_cli.geometry.outline import upper_half
+from kirigami_cli.geometry.precursor import Precursor
+from kirigami_cli.mechanics import forward
+
+
+@dataclass(frozen=True)
+class TargetShape:
+    """The target in the form the comparison needs.
+
+    Attributes
+    ----------
+    backbone : ndarray, shape (n, 2)
+        (x, z) of the ribbon apexes, x increasing (mm).
+    upper : ndarray, shape (k, 2)
+        Upper half of the outline (x, y), x increasing (mm).
+    m : float
+        Elastica parameter of the cross-sections.
+    """
+
+    backbone: np.ndarray = field(repr=False)
+    upper: np.ndarray = field(repr=False)
+    m: float
+
+    @property
+    def length(self) -> float:
+        """Grip-to-grip length along X (mm)."""
+        return float(np.ptp(self.upper[:, 0]))
+
+
+@dataclass(frozen=True)
+class Verification:
+    """A forward prediction of a design and its deviation from the target."""
+
+    model: str
+    strain: float
+    error: ShapeError
+    prediction: forward.Prediction = field(repr=False)
+    shift_x: float
+
+    def predicted_apex(self) -> np.ndarray:
+        """Predicted (x, z) of each ribbon apex in the target frame, shape (r, 2) (mm)."""
+        apex = self.prediction.front_profile().copy()
+        apex[:, 0] += self.shift_x
+        return apex
+
+    def as_dict(self) -> dict:
+        out = {"model": self.model, "strain": self.strain}
+        out.update(self.error.as_dict())
+        # from the predicted per-ribbon m, not the mapping's shared one
+        out["peak_bending_strain"] = float(self.prediction.peak_bending_strain)
+        out["buckled_ribbons"] = int(np.count_nonzero(self.prediction.buckled))
+        out["ribbons"] = int(self.prediction.buckled.size)
+        return out
+
+
+def outer_upper(prediction: forward.Prediction) -> np.ndarray:
+    """Upper half of the predicted outer outline: the boundary centre line + w_b / 2."""
+    poly = Polygon(prediction.boundary).buffer(
+        0.5 * prediction.boundary_width, join_style="mitre", mitre_limit=10.0
+    )
+    return upper_half(np.asarray(poly.exterior.coords)[:-1])
+
+
+def verify(
+    target: TargetShape,
+    precursor: Precursor,
+    strain: float,
+    *,
+    youngs_modulus: float,
+    poisson: float,
+    thickness: float,
+    model: str = "energy",
+    boundary_samples: int = forward.DEFAULT_BOUNDARY_SAMPLES,
+    start: forward.Prediction | None = None,
+) -> Verification:
+    """Predict ``precursor`` at ``strain`` and measure it against ``target``.
+
+    Raises
+    ------
+    DesignError
+        If the forward model cannot reach the strain.
+    """
+    pred = forward.predict(
+        precursor,
+        strain,
+        model=model,
+        youngs_modulus=youngs_modulus,
+        poisson=poisson,
+        thickness=thickness,
+        boundary_samples=boundary_samples,
+        start=start,
+    )
+    return compare(target, pred)
+
+
+def compare(target: TargetShape, pred: forward.Prediction) -> Verification:
+    """Deviation of a prediction from the target, grips aligned at the same mid-point."""
+    x_pred = pred.boundary[:, 0]
+    shift = 0.5 * (target.upper[0, 0] + target.upper[-1, 0]) - 0.5 * (x_pred.min() + x_pred.max())
+    apex = pred.front_profile().copy()
+    apex[:, 0] += shift
+    pred_upper = outer_upper(pred)
+    pred_upper[:, 0] += shift
+    verts, _ = pred.surface_mesh(samples=17, include_boundary=False)
+    verts = verts + np.array([shift, 0.0, 0.0])
+    err = shape_error(
+        target.backbone,
+        target.upper,
+        target_surface(target.backbone, target.upper, target.m),
+        apex,
+        pred_upper,
+        verts,
+    )
+    return Verification(pred.model, float(pred.strain), err, pred, float(shift))

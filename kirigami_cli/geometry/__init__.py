@@ -1,0 +1,1 @@
+"""Plane geometry: curves, the flat precursor, the cut layout."""

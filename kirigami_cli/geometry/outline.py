@@ -1,0 +1,41 @@
+"""Halves of outlines symmetric about the X axis (the stretch axis).
+
+Targets, precursors and predictions are mirror-symmetric about y = 0: the
+readers and models work on the upper half and close it by mirroring.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+
+def close_upper_half(upper: np.ndarray) -> np.ndarray:
+    """Mirror an upper half outline (y >= 0, x increasing) into a closed CCW outline.
+
+    End points off the axis are joined by straight grip edges across y = 0.
+
+    Parameters
+    ----------
+    upper : ndarray, shape (n, 2)
+
+    Returns
+    -------
+    ndarray, shape (k, 2)
+        Closed outline, first point not repeated.
+    """
+    lower = upper[::-1] * np.array([1.0, -1.0])
+    # Points on the axis appear once; points off it start the straight grip edges.
+    if lower[0, 1] == 0.0:
+        lower = lower[1:]
+    ring = np.vstack([lower, upper])
+    if np.allclose(ring[-1], ring[0]):
+        ring = ring[:-1]
+    # Drop consecutive duplicates (e.g. both halves touching the axis at an end).
+    keep = np.concatenate([[True], np.any(np.diff(ring, axis=0) != 0.0, axis=1)])
+    return ring[keep]
+
+
+def upper_half(ring: np.ndarray) -> np.ndarray:
+    """The y >= 0 part of a closed outline, x increasing, as (x, y) (mm)."""
+    pts = ring[ring[:, 1] >= 0.0]
+    return pts[np.argsort(pts[:, 0], kind="stable")]

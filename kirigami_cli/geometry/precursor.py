@@ -1,0 +1,251 @@
+"""The flat precursor: closed outline and straight parallel slits, as shapely geometry.
+
+Coordinates are precursor coordinates in mm: X is the stretch axis, slits run
+along Y. The outline is the mapped boundary curve Gamma^P, closed by mirroring.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+import shapely
+from shapely.geometry import LineString, Polygon
+
+from kirigami_cli.errors import DesignError, InputError
+from kirigami_cli.tolerances import GEOM_TOL, MAX_SLITS
+
+
+@dataclass(frozen=True)
+class Slit:
+    """One straight cut along Y.
+
+    Attributes
+    ----------
+    index : int
+        Position in the slit sequence, 0 at the smallest X.
+    x : float
+        X of the slit's centre line (mm).
+    y_start, y_end : float
+        Y of its two ends, ``y_start < y_end`` (mm).
+    """
+
+    index: int
+    x: float
+    y_start: float
+    y_end: float
+
+    @property
+    def length(self) -> float:
+        """Length of the cut centre line (mm)."""
+        return self.y_end - self.y_start
+
+
+@dataclass(frozen=True)
+class Ribbon:
+    """One discrete ribbon: the strip of material between two neighbouring slits.
+
+    Attributes
+    ----------
+    index : int
+        0 at the smallest X.
+    x : float
+        X of the ribbon's centre line (mm).
+    y_start, y_end : float
+        Where the centre line meets the inner edge of the boundary ribbon (mm).
+    width : float
+        Ribbon width along X (mm): slit pitch minus cut width.
+    """
+
+    index: int
+    x: float
+    y_start: float
+    y_end: float
+    width: float
+
+    @property
+    def length(self) -> float:
+        """Free length of the ribbon between its two attachments (mm)."""
+        return self.y_end - self.y_start
+
+
+@dataclass(frozen=True)
+class Precursor:
+    """A laser-cuttable flat kirigami sheet.
+
+    Attributes
+    ----------
+    outline : ndarray, shape (n, 2)
+        Closed outer boundary, counter-clockwise, first point not repeated (mm).
+    slits : tuple of Slit
+        Cuts sorted by X.
+    ribbon_width, cut_width, boundary_width : float
+        Sheet parameters (mm) the slits were laid out with.
+    """
+
+    outline: np.ndarray = field(repr=False)
+    slits: tuple[Slit, ...]
+    ribbon_width: float
+    cut_width: float
+    boundary_width: float
+
+    @property
+    def polygon(self) -> Polygon:
+        """The outline as a shapely Polygon (no holes)."""
+        return Polygon(self.outline)
+
+    @property
+    def pitch(self) -> float:
+        """Distance between neighbouring slit centre lines (mm)."""
+        return self.ribbon_width + self.cut_width
+
+    @property
+    def bounds(self) -> tuple[float, float, float, float]:
+        """(x_min, y_min, x_max, y_max) of the outline (mm)."""
+        lo = self.outline.min(axis=0)
+        hi = self.outline.max(axis=0)
+        return float(lo[0]), float(lo[1]), float(hi[0]), float(hi[1])
+
+    @property
+    def size(self) -> tuple[float, float]:
+        """(width along X, height along Y) of the sheet (mm)."""
+        x0, y0, x1, y1 = self.bounds
+        return x1 - x0, y1 - y0
+
+    @property
+    def ribbons(self) -> tuple[Ribbon, ...]:
+        """The discrete ribbons between consecutive slits."""
+        inner = inner_region(self.polygon, self.boundary_width)
+        out = []
+        for a, b in zip(self.slits[:-1], self.slits[1:], strict=True):
+            x = 0.5 * (a.x + b.x)
+            span = _vertical_span(inner, x)
+            if span is None:
+                continue
+            out.append(Ribbon(len(out), x, span[0], span[1], b.x - a.x - self.cut_width))
+        return tuple(out)
+
+    @property
+    def total_cut_length(self) -> float:
+        """Outline perimeter plus all slit lengths (mm): what the laser travels while cutting."""
+        return float(self.polygon.exterior.length + sum(s.length for s in self.slits))
+
+
+def inner_region(outline: Polygon, boundary_width: float) -> Polygon:
+    """Region of the sheet farther than ``boundary_width`` from the outline."""
+    inner = outline.buffer(-boundary_width, join_style="mitre", mitre_limit=10.0)
+    if inner.is_empty:
+        raise DesignError(
+            f"boundary ribbon of width {boundary_width:g} mm leaves no room for ribbons "
+            "inside the outline"
+        )
+    if inner.geom_type == "MultiPolygon":
+        # A thin neck pinches the inset region apart; keep the largest piece so the
+        # slits stay one connected family (the neck becomes solid boundary ribbon).
+        inner = max(inner.geoms, key=lambda g: g.area)
+    return inner
+
+
+def _vertical_span(region: Polygon, x: float) -> tuple[float, float] | None:
+    """(y_min, y_max) where the line X = x crosses ``region``, or None if it misses."""
+    y0, y1 = region.bounds[1] - 1.0, region.bounds[3] + 1.0
+    cut = region.intersection(LineString([(x, y0), (x, y1)]))
+    if cut.is_empty or cut.length <= GEOM_TOL:
+        return None
+    if cut.geom_type != "LineString":
+        # Several pieces: a re-entrant outline. Use the longest piece.
+        cut = max(getattr(cut, "geoms", [cut]), key=lambda g: g.length)
+        if cut.geom_type != "LineString":
+            return None
+    ys = np.asarray(cut.coords)[:, 1]
+    return float(ys.min()), float(ys.max())
+
+
+def build_precursor(
+    outline: np.ndarray,
+    ribbon_width: float,
+    cut_width: float,
+    boundary_width: float,
+    min_slit_length: float | None = None,
+    slit_x: np.ndarray | None = None,
+) -> Precursor:
+    """Lay straight parallel slits along Y into a closed outline.
+
+    Slits sit at a constant pitch ``ribbon_width + cut_width``, centred on the
+    X-extent of the inner region (outline inset by ``boundary_width``), and end
+    where they meet that inner region, so every slit end lies exactly
+    ``boundary_width`` from the outline.
+
+    Parameters
+    ----------
+    outline : ndarray, shape (n, 2)
+        Closed outline in mm, first point not repeated.
+    ribbon_width, cut_width, boundary_width : float
+        mm, all > 0.
+    min_slit_length : float, optional
+        Slits shorter than this are dropped (default: ``ribbon_width``): a cut
+        shorter than the ribbon is wide produces no ribbon that can buckle.
+    slit_x : ndarray, optional
+        Put the slits at these X (mm) instead of laying them out; every one that
+        crosses the inner region is kept, whatever its length. Refinement uses it
+        so that reshaping the outline never adds or drops a ribbon.
+
+    Returns
+    -------
+    Precursor
+
+    Raises
+    ------
+    DesignError
+        If the outline is invalid or no slit fits.
+    """
+    outline = np.asarray(outline, dtype=float)
+    polygon = Polygon(outline)
+    if not polygon.is_valid:
+        reason = shapely.is_valid_reason(polygon)
+        raise DesignError(f"the precursor outline is not a simple closed curve ({reason})")
+    if polygon.exterior.is_ccw is False:
+        outline = outline[::-1].copy()
+        polygon = Polygon(outline)
+    if min_slit_length is None:
+        min_slit_length = ribbon_width
+    inner = inner_region(polygon, boundary_width)
+    x_lo, _, x_hi, _ = inner.bounds
+    pitch = ribbon_width + cut_width
+    # Leave at least one ribbon width of material between the inner edge and the
+    # first / last slit, so the end ribbons are as wide as the others.
+    usable = (x_hi - x_lo) - 2.0 * ribbon_width - cut_width
+    if usable < 0:
+        raise DesignError(
+            f"the sheet is too short along X ({x_hi - x_lo:.3g} mm inside the boundary "
+            f"ribbon) for ribbons {ribbon_width:g} mm wide"
+        )
+    n_slits = int(math.floor(usable / pitch + 1e-9)) + 1
+    if n_slits > MAX_SLITS:
+        raise InputError(
+            f"the layout needs {n_slits} slits (limit {MAX_SLITS}); use wider ribbons",
+            field="sheet.ribbon_width",
+        )
+    centre = 0.5 * (x_lo + x_hi)
+    xs = centre + (np.arange(n_slits) - 0.5 * (n_slits - 1)) * pitch
+    if slit_x is not None:
+        xs, min_slit_length = np.asarray(slit_x, float), GEOM_TOL
+    slits = []
+    for x in xs:
+        span = _vertical_span(inner, float(x))
+        if span is None or span[1] - span[0] < min_slit_length:
+            continue
+        slits.append(Slit(len(slits), float(x), span[0], span[1]))
+    if len(slits) < 2:
+        raise DesignError(
+            "fewer than two slits fit inside the outline; make the sheet larger or the "
+            "ribbons narrower"
+        )
+    return Precursor(
+        outline=outline,
+        slits=tuple(slits),
+        ribbon_width=ribbon_width,
+        cut_width=cut_width,
+        boundary_width=boundary_width,
+    )

@@ -1,0 +1,1 @@
+"""Where files enter and leave: bounded reads, target files, DXF import, exporters."""

@@ -1,0 +1,118 @@
+"""A forward prediction as text and pictures: profile CSVs and a PNG preview.
+
+Pure functions: they return ``str`` / ``bytes`` and never touch the filesystem.
+The PNG is rendered with matplotlib's Agg canvas on a private Figure under
+matplotlib's default style and carries no "Software" chunk, so the same
+prediction gives the same bytes with the same matplotlib version.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from kirigami_cli.io.export.png import check_dpi, figure_png
+from kirigami_cli.mechanics.forward import Prediction
+from kirigami_cli.tolerances import OUTPUT_DECIMALS
+
+
+def _csv(header: str, rows: np.ndarray) -> str:
+    r = np.round(np.asarray(rows, dtype=float), OUTPUT_DECIMALS) + 0.0
+    fmt = f"%.{OUTPUT_DECIMALS}f"
+    return header + "\n" + "".join(",".join(fmt % x for x in row) + "\n" for row in r)
+
+
+def profiles_csv(prediction: Prediction, side_samples: int = 101) -> dict[str, str]:
+    """The three profiles of the paper's Fig. 2 as CSV text (mm).
+
+    Returns
+    -------
+    dict
+        ``"front"``: backbone ``x_mm,z_mm`` (one row per ribbon apex, by x);
+        ``"top"``: deformed boundary ``x_mm,y_mm`` (closed loop, first point
+        repeated at the end); ``"side"``: the longest ribbon's cross-section
+        ``y_mm,z_mm``.
+    """
+    top = prediction.top_profile()
+    return {
+        "front": _csv("x_mm,z_mm", prediction.front_profile()),
+        "top": _csv("x_mm,y_mm", np.vstack([top, top[:1]])),
+        "side": _csv("y_mm,z_mm", prediction.side_profile(side_samples)),
+    }
+
+
+def prediction_png(prediction: Prediction, *, title: str | None = None, dpi: int = 120) -> bytes:
+    """PNG preview: front, top and side profiles and a 3D view of the surface.
+
+    Parameters
+    ----------
+    prediction : Prediction
+    title : str, optional
+        Figure title (default: model and strain).
+    dpi : int
+        Resolution, 10..MAX_DPI.
+
+    Returns
+    -------
+    bytes
+        PNG file contents.
+    """
+    check_dpi(dpi)
+    from mpl_toolkits.mplot3d.art3d import Poly3DCollection
+
+    p = prediction
+    front = p.front_profile()
+    top = p.top_profile()
+    top = np.vstack([top, top[:1]])
+    side = p.side_profile()
+    curves = p.ribbon_curves(25)
+    verts, faces = p.surface_mesh(samples=17, include_boundary=False)
+    if title is None:
+        title = f"{p.model} model, strain {p.strain:.3g}, K R^2 sign {p.curvature_sign:+d}"
+
+    def draw(fig):
+        ax_front = fig.add_subplot(2, 2, 1)
+        ax_front.plot(front[:, 0], front[:, 1], "o-", ms=3, lw=1.0, color="tab:orange")
+        ax_front.plot(p.boundary[:, 0], np.zeros(len(p.boundary)), ",", color="0.6")
+        ax_front.set_title("front (backbone, X-Z)", fontsize=9)
+        ax_front.set_xlabel("x (mm)")
+        ax_front.set_ylabel("z (mm)")
+
+        ax_top = fig.add_subplot(2, 2, 2)
+        ax_top.plot(top[:, 0], top[:, 1], lw=1.0, color="tab:red")
+        for c in curves:
+            ax_top.plot(c[:, 0], c[:, 1], lw=0.5, color="tab:blue")
+        ax_top.set_title("top (boundary, X-Y)", fontsize=9)
+        ax_top.set_xlabel("x (mm)")
+        ax_top.set_ylabel("y (mm)")
+
+        ax_side = fig.add_subplot(2, 2, 3)
+        for c in curves:
+            ax_side.plot(c[:, 1], c[:, 2], lw=0.4, color="0.7")
+        ax_side.plot(side[:, 0], side[:, 1], lw=1.2, color="tab:blue")
+        ax_side.set_title("side (longest ribbon, Y-Z)", fontsize=9)
+        ax_side.set_xlabel("y (mm)")
+        ax_side.set_ylabel("z (mm)")
+        for ax in (ax_front, ax_top, ax_side):
+            ax.set_aspect("equal", adjustable="datalim")
+            ax.grid(True, linewidth=0.3, alpha=0.5)
+
+        ax3 = fig.add_subplot(2, 2, 4, projection="3d")
+        poly = Poly3DCollection(
+            verts[faces], facecolor="tab:blue", edgecolor="none", alpha=0.85, linewidths=0.0
+        )
+        ax3.add_collection3d(poly)
+        ax3.plot(top[:, 0], top[:, 1], np.zeros(len(top)), lw=0.8, color="tab:red")
+        lo = np.minimum(verts.min(axis=0), np.append(top.min(axis=0), 0.0))
+        hi = np.maximum(verts.max(axis=0), np.append(top.max(axis=0), 0.0))
+        ax3.set_xlim(lo[0], hi[0])
+        ax3.set_ylim(lo[1], hi[1])
+        ax3.set_zlim(min(lo[2], 0.0), max(hi[2], 1e-3))
+        ax3.set_box_aspect(tuple(np.maximum(hi - lo, 1e-3)))
+        ax3.view_init(elev=28.0, azim=-60.0)
+        ax3.set_title("3D", fontsize=9)
+        ax3.set_xlabel("x")
+        ax3.set_ylabel("y")
+        ax3.set_zlabel("z")
+        fig.suptitle(str(title), fontsize=10)
+
+    return figure_png(draw, (10.0, 7.5), dpi)

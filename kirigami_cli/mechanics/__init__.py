@@ -1,0 +1,1 @@
+"""Mechanics of the stretched sheet: elastica ribbons, boundary models, the forward model."""

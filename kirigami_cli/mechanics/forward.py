@@ -1,0 +1,766 @@
+"""Forward model: the 3D shape a precursor takes when stretched along X.
+
+Two ways to close the paper's shape functions (Eqs. 2-6), selected by ``model``:
+
+``"kinematic"``
+    The deformed boundary is the affine image ``(x, y) -> ((1 + eps) x, s y)``
+    of the flat one (about the grips' midpoint), with ``s`` chosen so that the
+    boundary ribbon keeps its length; every ribbon chord becomes ``s l``. Fast,
+    closed form, but it cannot show sequential buckling.
+``"energy"``
+    The boundary ribbon is an inextensible rod with in-plane bending stiffness
+    ``B_b = E t w_b^3 / 12``; the ribbons are elastica whose energy depends on
+    their chord only. The equilibrium minimises the total energy subject to the
+    grip distance and ``chord <= length`` (:mod:`kirigami_cli.mechanics.boundary`).
+
+Both then place each ribbon's elastica in a plane tilted by ``alpha1``
+(:func:`kirigami_cli.mechanics.surface.tilt`). A straight end edge of the outline is part
+of the boundary, gripped at its midpoint (``end_edges="boundary"``, default), or
+an extra ribbon between its corners, held at the grip's x
+(``end_edges="ribbon"``, the inverse mapping's assumption). See
+``docs/forward-model.md``.
+
+Units: mm, MPa, N, N*mm, radians. X is the stretch axis, slits run along Y.
+Strain ``eps = (x_span - X_span) / X_span`` of the grip-to-grip distance.
+"""
+
+from __future__ import annotations
+
+import math
+import numbers
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from kirigami_cli.errors import DesignError, InputError
+from kirigami_cli.geometry.precursor import Precursor, build_precursor
+from kirigami_cli.mechanics import boundary, elastica, surface
+
+__all__ = [
+    "BucklingSequence",
+    "PAPER_SHEET",
+    "Prediction",
+    "basic_outline",
+    "basic_precursor",
+    "buckling_sequence",
+    "critical_strain",
+    "curved_rectangle_outline",
+    "predict",
+    "sweep",
+]
+
+MODELS = ("energy", "kinematic")
+
+#: How a straight end edge of the outline is modelled (``end_edges=``):
+#: ``"ribbon"``, an extra ribbon between its corners, which the grip holds at the
+#: grip's x (the inverse mapping's assumption); ``"boundary"``, part of the
+#: in-plane boundary ribbon, gripped at its midpoint, its halves rotating about it.
+END_EDGE_MODES = ("ribbon", "boundary")
+
+#: ``"boundary"``: with end-edge ribbons a sheet with straight top and bottom
+#: edges (the Fig. 1 square, any rectangle) cannot be stretched at all, and in the
+#: energy model the end edges of a design end up as taut ties anyway
+#: (docs/forward-model.md, section 3).
+DEFAULT_END_EDGES = "boundary"
+
+#: Default number of boundary segments per half (upper / lower) of the boundary.
+DEFAULT_BOUNDARY_SAMPLES = 128
+
+#: The energy model's SLSQP works on dense matrices of this size: O(N^3) a step.
+MAX_BOUNDARY_SAMPLES = 1024
+
+#: The energy model is continued in strain steps no larger than this: each
+#: equilibrium starts from the previous one, which keeps SLSQP on the branch the
+#: real sheet follows and makes every solve a few iterations.
+MAX_STRAIN_STEP = 0.1
+
+#: A step that fails is retried as this many sub-steps, up to _RETRIES times.
+_SUBSTEPS = 4
+_RETRIES = 2
+
+#: |K| R^2 (R = X_span / 2) below this counts as zero Gaussian curvature (a
+#: cylinder): the geometric-mean radius of curvature is then above ~3.2 R, where
+#: a sphere of the sheet's size has |K| R^2 = 1.
+K_ZERO_TOL = 0.1
+
+#: Window (fraction of X_span) about the centre over which the boundary's
+#: curvature at the centre is fitted.
+_CURVATURE_WINDOW = 0.04
+
+#: The paper's sheet: PET, E = 3.5 GPa, nu = 0.38, t = 127 um (Hong et al. 2022).
+PAPER_SHEET = {"youngs_modulus": 3500.0, "poisson": 0.38, "thickness": 0.127}
+
+
+# --------------------------------------------------------------------------
+# outlines of the paper's basic precursors
+# --------------------------------------------------------------------------
+
+
+def curved_rectangle_outline(
+    width: float, edge_height: float, k_bar: float, samples: int = 241
+) -> np.ndarray:
+    """A rectangle whose top and bottom edges (along X) are circular arcs.
+
+    Parameters
+    ----------
+    width : float
+        X-extent ``2 R`` (mm).
+    edge_height : float
+        Length of the straight left and right edges (mm), >= 0; 0 with
+        ``k_bar = 1`` is a circle.
+    k_bar : float
+        Normalised curvature ``k_bo R`` of the arcs, in [-1, 1]: > 0 bulges out
+        (convex), < 0 bites in (biconcave), 0 is straight.
+    samples : int
+        Points per arc.
+
+    Returns
+    -------
+    outline : ndarray, shape (n, 2)
+        Counter-clockwise, first point not repeated, centred on the origin (mm).
+    """
+    if not (width > 0.0 and edge_height >= 0.0 and -1.0 <= k_bar <= 1.0):
+        raise InputError(
+            f"curved rectangle needs width > 0, edge_height >= 0 and -1 <= k_bar <= 1 "
+            f"(got {width}, {edge_height}, {k_bar})"
+        )
+    r = 0.5 * width
+    b = 0.5 * edge_height
+    if k_bar == 0.0:
+        x = np.linspace(r, -r, samples)
+        y = np.full(samples, b)
+    else:
+        rho = r / abs(k_bar)
+        phi = math.asin(abs(k_bar))
+        t = np.linspace(phi, -phi, samples)
+        x = rho * np.sin(t)
+        y = b + math.copysign(1.0, k_bar) * rho * (np.cos(t) - math.cos(phi))
+        x[0], x[-1] = r, -r
+    top = np.column_stack([x, y])
+    bottom = np.column_stack([-x, -y])
+    parts = [top, bottom]
+    if b > 0.0:
+        # straight end edges carry a vertex at their midpoint, where the grips hold
+        parts = [top, [[-r, 0.0]], bottom, [[r, 0.0]]]
+        return np.vstack(parts)
+    return np.vstack([top[:-1], bottom[:-1]])
+
+
+#: Sizes of the basic precursors (mm), similar to the paper's Fig. 1 samples
+#: (scale bars 10 mm): circle diameter 30; square 30 x 30; biconcave 30 wide and
+#: 45 tall at its straight ends, its top and bottom edges arcs of normalised
+#: curvature -0.95 (waist 23.3 mm). The paper gives no dimensions; an
+#: inextensible boundary gripped at the middle of its ends can only be stretched
+#: by 1.47 if each half of it is at least 2.47 times the grip distance, which
+#: for arcs of chord 30 mm needs ends this tall (see docs/forward-model.md).
+BICONCAVE_ASPECT = 1.5
+BICONCAVE_K_BAR = -0.95
+
+
+def basic_outline(kind: str, size: float = 30.0, samples: int = 241) -> np.ndarray:
+    """Outline of one of the paper's three basic precursors (Fig. 1a-c).
+
+    Parameters
+    ----------
+    kind : {"circle", "square", "biconcave"}
+    size : float
+        X-extent (mm): the circle's diameter, the square's side, the biconcave
+        sheet's width (its straight ends are ``BICONCAVE_ASPECT * size`` tall).
+    samples : int
+        Points per curved edge.
+
+    Returns
+    -------
+    outline : ndarray, shape (n, 2)
+        Counter-clockwise, centred on the origin (mm).
+    """
+    if kind == "circle":
+        return curved_rectangle_outline(size, 0.0, 1.0, samples)
+    if kind == "square":
+        return curved_rectangle_outline(size, size, 0.0, 2)
+    if kind == "biconcave":
+        return curved_rectangle_outline(size, BICONCAVE_ASPECT * size, BICONCAVE_K_BAR, samples)
+    raise InputError(f"unknown basic precursor {kind!r}; use circle, square or biconcave")
+
+
+#: Sheet parameters of the basic precursors (mm): the paper's ribbon widths
+#: (1.5 mm circle and square, 0.75 mm biconcave); the cut width (0.2 mm, a CO2
+#: laser's kerf) and the boundary width (0.75 mm for all three) are our choice,
+#: the paper does not give them. The square's centre curvature in the energy
+#: model changes sign with the boundary width (K R^2 = -0.28 at 0.5 mm, +0.03 at
+#: 0.75 mm, +0.20 at 1 mm at strain 0.65): 0.75 mm is near the balance that the
+#: paper's cylinder implies (docs/forward-model.md).
+BASIC_SHEET = {
+    "circle": {"ribbon_width": 1.5, "cut_width": 0.2, "boundary_width": 0.75},
+    "square": {"ribbon_width": 1.5, "cut_width": 0.2, "boundary_width": 0.75},
+    "biconcave": {"ribbon_width": 0.75, "cut_width": 0.2, "boundary_width": 0.75},
+}
+
+
+def basic_precursor(kind: str, size: float = 30.0) -> Precursor:
+    """One of the paper's basic precursors, slit with its Fig. 1 ribbon width."""
+    outline = basic_outline(kind, size)
+    return build_precursor(outline, **BASIC_SHEET[kind])
+
+
+# --------------------------------------------------------------------------
+# the prediction
+# --------------------------------------------------------------------------
+
+
+@dataclass(frozen=True, eq=False)
+class Prediction:
+    """The predicted shape of a stretched precursor.
+
+    Per-ribbon arrays have shape ``(n,)`` (or ``(n, 2)``), ribbons in order of
+    increasing X. With ``end_edges="ribbon"`` a straight end edge of the outline
+    is a ribbon too (see :func:`kirigami_cli.mechanics.boundary.end_edges`): it is the first
+    and / or last entry of every per-ribbon array, flagged in ``end_edge``, so the
+    mesh and the front profile include the cross-section at the grip. Lengths mm,
+    energies N*mm, angles rad.
+
+    Attributes
+    ----------
+    strain : float
+        Applied strain.
+    model : str
+        ``"energy"`` or ``"kinematic"``.
+    boundary : ndarray, shape (k, 2)
+        Deformed centre line of the boundary ribbon, closed counter-clockwise,
+        first point not repeated; it stays in the sheet plane z = 0. At an end
+        edge the ring closes along the edge's chord (its top view).
+    ribbon_x : ndarray
+        X of each ribbon's chord midpoint in the deformed state.
+    ribbon_top, ribbon_bottom : ndarray, shape (n, 2)
+        Deformed ribbon ends.
+    chord, length, width : ndarray
+        End-to-end distance, free length and width of each ribbon; for an end edge
+        its centre-line corner-to-corner distance, length and the boundary width.
+    m : ndarray
+        Elliptic parameter (scipy's ``m = k^2``); 0 where unbuckled.
+    apex_height : ndarray
+        Elastica apex height ``k l / K(m)`` above the chord.
+    tilt : ndarray
+        ``alpha1``, the tilt of each ribbon's plane from the sheet plane, (0, pi);
+        ``pi/2`` for an end edge (its midpoint is held on the grip line).
+    tilt_fallback : ndarray of bool
+        Where the joint model of the tilt broke down (steep boundary).
+    buckled : ndarray of bool
+        ``chord < length``.
+    grip_distance : float
+        Deformed grip-to-grip distance, ``(1 + strain) X_span``.
+    energy_ribbons, energy_boundary : float
+        Bending energy of the ribbons (end edges included) and (in-plane) of the
+        boundary ribbon.
+    gaussian_curvature : float
+        K at the centre (1/mm^2).
+    curvature_sign : int
+        +1 dome, -1 saddle, 0 where ``|K| (X_span/2)^2 < K_ZERO_TOL``.
+    peak_bending_strain : float
+        Largest ``t kappa_max / 2`` over the ribbons, end edges included.
+    boundary_curvature, boundary_curvature_flat : float
+        Curvature of the upper boundary above the centre (1/mm; > 0 convex),
+        deformed and in the precursor: ``k_b`` and ``k_bo`` of the paper's Eq. 7.
+    boundary_scale : float
+        The kinematic model's Y-scale ``s`` (NaN for the energy model).
+    end_edge : ndarray of bool
+        True for the ribbons that are straight end edges of the outline.
+    end_edge_segments : tuple of int
+        Indices ``i`` of ``boundary`` whose segment to ``i + 1`` (cyclically) is an
+        end edge's chord rather than boundary ribbon.
+    state : ndarray
+        Solver state (boundary segment angles, then the left end edge's chord if
+        any); pass the Prediction as ``start`` to continue.
+    """
+
+    strain: float
+    model: str
+    boundary: np.ndarray = field(repr=False)
+    ribbon_x: np.ndarray = field(repr=False)
+    ribbon_top: np.ndarray = field(repr=False)
+    ribbon_bottom: np.ndarray = field(repr=False)
+    chord: np.ndarray = field(repr=False)
+    length: np.ndarray = field(repr=False)
+    width: np.ndarray = field(repr=False)
+    m: np.ndarray = field(repr=False)
+    apex_height: np.ndarray = field(repr=False)
+    tilt: np.ndarray = field(repr=False)
+    tilt_fallback: np.ndarray = field(repr=False)
+    buckled: np.ndarray = field(repr=False)
+    grip_distance: float
+    energy_ribbons: float
+    energy_boundary: float
+    gaussian_curvature: float
+    curvature_sign: int
+    peak_bending_strain: float
+    boundary_curvature: float
+    boundary_curvature_flat: float
+    boundary_scale: float
+    boundary_width: float = field(repr=False)
+    end_edge: np.ndarray = field(repr=False)
+    end_edge_segments: tuple[int, ...] = field(repr=False)
+    state: np.ndarray = field(repr=False)
+
+    @property
+    def energy(self) -> float:
+        """Total elastic energy (N*mm)."""
+        return self.energy_ribbons + self.energy_boundary
+
+    def _frames(self):
+        return surface.frames(self.ribbon_top, self.ribbon_bottom, self.tilt)
+
+    def ribbon_curves(self, samples: int = 33) -> np.ndarray:
+        """Centre lines of the ribbons, shape (n, samples, 3) (mm)."""
+        mid, cdir, defl = self._frames()
+        return surface.ribbon_curves(mid, cdir, defl, self.m, self.length, samples)
+
+    def surface_mesh(
+        self, samples: int = 33, include_boundary: bool = True
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """Triangle mesh of the ribbons (and the flat boundary ribbon).
+
+        Parameters
+        ----------
+        samples : int
+            Points along each ribbon (>= 2).
+        include_boundary : bool
+            Add the boundary ribbon as a flat strip of width ``w_b`` at z = 0 (not
+            across end edges, which are ribbons in the mesh).
+
+        Returns
+        -------
+        vertices : ndarray, shape (v, 3)
+            mm.
+        faces : ndarray of int, shape (f, 3)
+            Vertex indices, counter-clockwise seen from the side the ribbons bulge to.
+        """
+        mid, cdir, defl = self._frames()
+        curves = surface.ribbon_curves(mid, cdir, defl, self.m, self.length, samples)
+        verts, faces = surface.ribbon_strips(curves, cdir, defl, self.width)
+        if include_boundary:
+            bv, bf = surface.boundary_strip(
+                self.boundary, self.boundary_width, skip=self.end_edge_segments
+            )
+            faces = np.vstack([faces, bf + verts.shape[0]])
+            verts = np.vstack([verts, bv])
+        return verts, faces
+
+    def front_profile(self) -> np.ndarray:
+        """Backbone in the X-Z plane: the ribbons' apexes, shape (n, 2) (mm)."""
+        mid, _, defl = self._frames()
+        apex = surface.apexes(mid, defl, self.apex_height)
+        return apex[:, [0, 2]]
+
+    def top_profile(self) -> np.ndarray:
+        """Deformed boundary in the X-Y plane, shape (k, 2), closed, not repeated (mm)."""
+        return self.boundary.copy()
+
+    def side_profile(self, samples: int = 101) -> np.ndarray:
+        """The longest discrete ribbon's cross-section on the Y-Z plane, shape (samples, 2).
+
+        Ties between equally long ribbons go to the one nearest the sheet's centre.
+        End edges are left out: the side view shows the representative geodesic
+        of the paper's Fig. 2, a ribbon inside the sheet.
+        """
+        centre = 0.5 * (self.boundary[:, 0].min() + self.boundary[:, 0].max())
+        inner = np.where(self.end_edge, 0.0, self.length)
+        longest = inner >= inner.max() * (1.0 - 1e-9)
+        dist = np.where(longest, np.abs(self.ribbon_x - centre), np.inf)
+        i = int(np.argmin(dist))
+        return self.ribbon_curves(samples)[i][:, [1, 2]]
+
+
+# --------------------------------------------------------------------------
+# building predictions
+# --------------------------------------------------------------------------
+
+
+def _check_inputs(model, youngs_modulus, poisson, thickness, boundary_samples, end_edges):
+    if model not in MODELS:
+        raise InputError(f"unknown forward model {model!r}; use 'energy' or 'kinematic'")
+    if end_edges not in END_EDGE_MODES:
+        raise InputError(
+            f"unknown end-edge model {end_edges!r}; use 'ribbon' or 'boundary'", field="end_edges"
+        )
+    for name, value in (("youngs_modulus", youngs_modulus), ("thickness", thickness)):
+        if not (_is_real(value) and math.isfinite(value) and value > 0.0):
+            raise InputError(f"{name} must be a positive number (got {value!r})", field=name)
+    if not (_is_real(poisson) and -1.0 < poisson < 0.5):
+        raise InputError(f"poisson must satisfy -1 < nu < 0.5 (got {poisson!r})", field="poisson")
+    if not (
+        isinstance(boundary_samples, numbers.Integral)
+        and not isinstance(boundary_samples, bool)
+        and 8 <= boundary_samples <= MAX_BOUNDARY_SAMPLES
+    ):
+        raise InputError(
+            f"boundary_samples must be an integer in 8..{MAX_BOUNDARY_SAMPLES} "
+            f"(got {boundary_samples!r})",
+            field="boundary_samples",
+        )
+
+
+def _is_real(value) -> bool:
+    return isinstance(value, numbers.Real) and not isinstance(value, bool)
+
+
+def _check_strain(strain) -> float:
+    try:
+        value = float(strain)
+    except (TypeError, ValueError) as exc:
+        raise InputError(f"strain must be a number (got {strain!r})", field="strain") from exc
+    if not (math.isfinite(value) and value >= 0.0):
+        raise InputError(f"strain must be finite and >= 0 (got {strain!r})", field="strain")
+    return value
+
+
+class _Forward:
+    """One precursor with one material and model: predictions along a strain path."""
+
+    def __init__(
+        self, precursor, model, youngs_modulus, poisson, thickness, boundary_samples, end_edges
+    ):
+        _check_inputs(model, youngs_modulus, poisson, thickness, boundary_samples, end_edges)
+        self.model = model
+        self.thickness = float(thickness)
+        self.ref = boundary.reference(precursor, boundary_samples, end_edges == "ribbon")
+        w_b = precursor.boundary_width
+        self.bb = youngs_modulus * thickness * w_b**3 / 12.0
+        self.bd = np.asarray(
+            elastica.bending_stiffness(youngs_modulus, poisson, thickness, self.ref.widths)
+        )
+        self.solver = (
+            boundary.EnergySolver(self.ref, self.bb, self.bd) if model == "energy" else None
+        )
+        self.k_flat = _centre_curvature(self.ref.upper.points, self.ref)
+
+    # -- configurations -------------------------------------------------------
+
+    def configuration(self, strain: float, start: tuple[float, np.ndarray] | None):
+        """Boundary configuration at ``strain``, continuing from ``start = (eps, state)``."""
+        if self.solver is None:
+            return boundary.kinematic(self.ref, strain, self.bb)
+        reach = self.ref.max_strain()
+        if strain > reach * (1.0 - 1e-6):
+            # refuse before continuing, so that the message names the requested strain
+            raise DesignError(
+                f"strain {strain:g} exceeds what the inextensible boundary ribbon allows: "
+                f"it is pulled straight at {reach:.4g}" + boundary.reach_hint(self.ref)
+            )
+        eps0, state = start if start is not None else (0.0, None)
+        n_steps = max(1, math.ceil(abs(strain - eps0) / MAX_STRAIN_STEP - 1e-9))
+        cfg = None
+        for target in np.linspace(eps0, strain, n_steps + 1)[1:]:
+            cfg = self._step(eps0, state, float(target))
+            eps0, state = float(target), cfg.state
+        if cfg is None:
+            cfg = self._step(eps0, state, strain)
+        return cfg
+
+    def _step(self, eps0: float, state, strain: float, depth: int = 0):
+        try:
+            return self.solver.solve(strain, state)
+        except DesignError:
+            if depth >= _RETRIES or strain >= self.ref.max_strain():
+                raise
+        cfg = None
+        for target in np.linspace(eps0, strain, _SUBSTEPS + 1)[1:]:
+            cfg = self._step(eps0, state, float(target), depth + 1)
+            eps0, state = float(target), cfg.state
+        return cfg
+
+    # -- predictions ----------------------------------------------------------
+
+    def prediction(self, strain: float, cfg: boundary.Configuration) -> Prediction:
+        ref = self.ref
+        ell = ref.lengths
+        if cfg.scale is not None:
+            chord = cfg.scale * ell
+        else:
+            chord = np.minimum(np.linalg.norm(cfg.top - cfg.bottom, axis=1), ell)
+        buckled = chord < ell * (1.0 - boundary.BUCKLED_RTOL)
+        chord = np.where(buckled, chord, ell)
+        m = np.zeros(ell.size)
+        if np.any(buckled):
+            m[buckled] = elastica.m_from_chord_ratio(chord[buckled] / ell[buckled])
+        h = np.asarray(elastica.apex_height(m, ell))
+        alpha, fallback = surface.tilt(cfg.top, cfg.bottom, cfg.top_tangent, cfg.bottom_tangent, m)
+        # the grip holds an end edge's midpoint on the grip line and its corners are
+        # at the grip's x too: its elastica stands in the plane x = x_grip
+        alpha = np.where(ref.end_edge, 0.5 * np.pi, alpha)
+        fallback = fallback & ~ref.end_edge
+        mid, _, defl = surface.frames(cfg.top, cfg.bottom, alpha)
+        apex = surface.apexes(mid, defl, h)
+        kappa = np.asarray(elastica.max_curvature(m, ell))
+        gauss = (
+            surface.centre_gaussian_curvature(ref.ribbon_x, apex, defl, kappa, ref.centre[0]) + 0.0
+        )
+        scale_k = gauss * (0.5 * ref.x_span) ** 2
+        sign = 0 if abs(scale_k) < K_ZERO_TOL else int(math.copysign(1, scale_k))
+        d0x = ref.upper.points[-1, 0] - ref.upper.points[0, 0]
+        # the halves share their end vertex at a pointed grip; at an end edge they
+        # end at its two corners, and the ring closes along the edge's chord
+        lower_part = cfg.lower if ref.edges[1] else cfg.lower[:-1]
+        upper_part = cfg.upper[::-1] if ref.edges[0] else cfg.upper[::-1][:-1]
+        ring = np.vstack([lower_part, upper_part])
+        chords = [len(lower_part) - 1] * ref.edges[1] + [len(ring) - 1] * ref.edges[0]
+        return Prediction(
+            strain=strain,
+            model=self.model,
+            boundary=ring,
+            ribbon_x=mid[:, 0],
+            ribbon_top=cfg.top,
+            ribbon_bottom=cfg.bottom,
+            chord=chord,
+            length=ell.copy(),
+            width=ref.widths.copy(),
+            m=m,
+            apex_height=h,
+            tilt=alpha,
+            tilt_fallback=fallback,
+            buckled=buckled,
+            grip_distance=float(cfg.upper[-1, 0] - cfg.upper[0, 0] + ref.x_span - d0x),
+            energy_ribbons=float(np.sum(elastica.energy(m, ell, self.bd))),
+            energy_boundary=cfg.energy_boundary,
+            gaussian_curvature=gauss,
+            curvature_sign=sign,
+            peak_bending_strain=float(np.max(elastica.peak_bending_strain(m, ell, self.thickness))),
+            boundary_curvature=_centre_curvature(cfg.upper, ref),
+            boundary_curvature_flat=self.k_flat,
+            boundary_scale=float("nan") if cfg.scale is None else cfg.scale,
+            boundary_width=ref.boundary_width,
+            end_edge=ref.end_edge.copy(),
+            end_edge_segments=tuple(chords),
+            state=cfg.state,
+        )
+
+
+def _centre_curvature(upper: np.ndarray, ref: boundary.Reference) -> float:
+    """Curvature of the upper boundary half above the sheet's centre (1/mm, > 0 convex).
+
+    Slope of a least-squares line through the segment angles against arc length
+    over a window of ``_CURVATURE_WINDOW X_span`` about the centre; the upper half
+    runs left to right, so a convex (outward-bulging) boundary turns clockwise.
+    """
+    d = np.diff(upper, axis=0)
+    theta = np.unwrap(np.arctan2(d[:, 1], d[:, 0]))
+    s = np.concatenate([[0.0], np.cumsum(np.hypot(d[:, 0], d[:, 1]))])
+    s_mid = 0.5 * (s[:-1] + s[1:])
+    x_mid = 0.5 * (upper[:-1, 0] + upper[1:, 0])
+    centre_x = 0.5 * (upper[0, 0] + upper[-1, 0])
+    near = np.abs(x_mid - centre_x) <= 0.5 * _CURVATURE_WINDOW * ref.x_span
+    if np.count_nonzero(near) < 3:
+        near = np.argsort(np.abs(x_mid - centre_x))[:3]
+    slope = np.polyfit(s_mid[near], theta[near], 1)[0]
+    return float(-slope)
+
+
+def predict(
+    precursor: Precursor,
+    strain: float,
+    *,
+    model: str = "energy",
+    youngs_modulus: float,
+    poisson: float,
+    thickness: float,
+    boundary_samples: int = DEFAULT_BOUNDARY_SAMPLES,
+    end_edges: str = DEFAULT_END_EDGES,
+    start: Prediction | None = None,
+) -> Prediction:
+    """Predict the shape of ``precursor`` stretched to ``strain``.
+
+    Parameters
+    ----------
+    precursor : Precursor
+    strain : float
+        Applied strain ``eps >= 0`` of the grip-to-grip distance.
+    model : {"energy", "kinematic"}
+    youngs_modulus : float
+        MPa.
+    poisson : float
+    thickness : float
+        Sheet thickness (mm).
+    boundary_samples : int
+        Segments per half of the boundary (energy model; also the resolution of
+        the deformed boundary in both models).
+    end_edges : {"boundary", "ribbon"}
+        How straight end edges of the outline are modelled (``END_EDGE_MODES``):
+        as in-plane boundary gripped at their midpoint, or as ribbons between
+        their corners, which stay at the grip's x.
+    start : Prediction, optional
+        A prediction of the same precursor, material and model to continue from
+        (energy model); without it the energy model starts flat at strain 0 and is
+        continued in steps of at most ``MAX_STRAIN_STEP``.
+
+    Returns
+    -------
+    Prediction
+
+    Raises
+    ------
+    InputError
+        If an argument is out of range.
+    DesignError
+        If the strain is beyond what the model (or the sheet) can reach.
+    """
+    fwd = _Forward(
+        precursor, model, youngs_modulus, poisson, thickness, boundary_samples, end_edges
+    )
+    eps = _check_strain(strain)
+    begin = None
+    if start is not None and model == "energy":
+        begin = (start.strain, start.state)
+    return fwd.prediction(eps, fwd.configuration(eps, begin))
+
+
+def sweep(
+    precursor: Precursor,
+    strains: Sequence[float],
+    *,
+    model: str = "energy",
+    youngs_modulus: float,
+    poisson: float,
+    thickness: float,
+    boundary_samples: int = DEFAULT_BOUNDARY_SAMPLES,
+    end_edges: str = DEFAULT_END_EDGES,
+) -> tuple[Prediction, ...]:
+    """Predictions along a strain path, each step continued from the previous one.
+
+    The energy model starts flat at strain 0; gaps wider than ``MAX_STRAIN_STEP``
+    are bridged by intermediate steps. Arguments as for :func:`predict`.
+
+    Returns
+    -------
+    tuple of Prediction
+        One per strain, in the given order.
+    """
+    fwd = _Forward(
+        precursor, model, youngs_modulus, poisson, thickness, boundary_samples, end_edges
+    )
+    out = []
+    begin = None
+    for strain in strains:
+        eps = _check_strain(strain)
+        cfg = fwd.configuration(eps, begin)
+        begin = (eps, cfg.state)
+        out.append(fwd.prediction(eps, cfg))
+    return tuple(out)
+
+
+# --------------------------------------------------------------------------
+# sequential buckling
+# --------------------------------------------------------------------------
+
+
+@dataclass(frozen=True, eq=False)
+class BucklingSequence:
+    """When each ribbon buckles as the strain grows.
+
+    Attributes
+    ----------
+    ribbon_x : ndarray, shape (n,)
+        X of the discrete ribbons in the precursor (mm); end edges are not listed.
+    onset : ndarray, shape (n,)
+        Strain at which each ribbon starts to buckle: interpolated between sweep
+        steps (to zero shortening); NaN if it is still straight at ``strain_max``.
+    critical_strain : float
+        Onset of the last ribbon to buckle (the central ones of a concave
+        boundary), refined by bisection; NaN if some ribbon never buckles.
+    strains : ndarray
+        The sweep's strains.
+    """
+
+    ribbon_x: np.ndarray
+    onset: np.ndarray
+    critical_strain: float
+    strains: np.ndarray
+
+
+def buckling_sequence(
+    precursor: Precursor,
+    strain_max: float,
+    *,
+    steps: int = 30,
+    tol: float = 1e-4,
+    model: str = "energy",
+    youngs_modulus: float,
+    poisson: float,
+    thickness: float,
+    boundary_samples: int = DEFAULT_BOUNDARY_SAMPLES,
+    end_edges: str = DEFAULT_END_EDGES,
+) -> BucklingSequence:
+    """Sweep from 0 to ``strain_max`` and find where each ribbon starts to buckle.
+
+    Parameters
+    ----------
+    strain_max : float
+        Largest strain swept (> 0).
+    steps : int
+        Sweep steps (uniform in strain).
+    tol : float
+        Bisection tolerance of the critical strain.
+    Other parameters as for :func:`predict`.
+
+    Returns
+    -------
+    BucklingSequence
+    """
+    eps_max = _check_strain(strain_max)
+    if eps_max <= 0.0 or steps < 2:
+        raise InputError("buckling_sequence needs strain_max > 0 and steps >= 2")
+    fwd = _Forward(
+        precursor, model, youngs_modulus, poisson, thickness, boundary_samples, end_edges
+    )
+    strains = np.linspace(0.0, eps_max, steps + 1)[1:]
+    # the discrete ribbons only: end edges are the sheet's ends, not its slits
+    inner = np.flatnonzero(~fwd.ref.end_edge)
+    ell = fwd.ref.lengths[inner]
+    short = np.zeros((strains.size, ell.size))
+    states = []
+    begin = None
+    for k, eps in enumerate(strains):
+        cfg = fwd.configuration(float(eps), begin)
+        begin = (float(eps), cfg.state)
+        states.append(begin)
+        p = fwd.prediction(float(eps), cfg)
+        short[k] = np.where(p.buckled[inner], 1.0 - p.chord[inner] / ell, 0.0)
+    onset = np.full(ell.size, np.nan)
+    for i in range(ell.size):
+        hit = np.flatnonzero(short[:, i] > 0.0)
+        if hit.size == 0:
+            continue
+        k = int(hit[0])
+        lo = strains[k - 1] if k > 0 else 0.0
+        est = strains[k]
+        if k + 1 < strains.size and short[k + 1, i] > short[k, i]:
+            slope = (short[k + 1, i] - short[k, i]) / (strains[k + 1] - strains[k])
+            est = strains[k] - short[k, i] / slope
+        onset[i] = float(np.clip(est, lo, strains[k]))
+    critical = float("nan")
+    if not np.any(np.isnan(onset)):
+        last = int(np.argmax(onset))
+        k = int(np.flatnonzero(short[:, last] > 0.0)[0])
+        critical = _bisect_onset(
+            fwd, int(inner[last]), states[k - 1] if k > 0 else None, strains[k], tol
+        )
+    return BucklingSequence(
+        ribbon_x=fwd.ref.ribbon_x[inner], onset=onset, critical_strain=critical, strains=strains
+    )
+
+
+def _bisect_onset(fwd: _Forward, i: int, lo_state, hi: float, tol: float) -> float:
+    """Smallest strain (to ``tol``) at which ribbon ``i`` is buckled."""
+    lo = lo_state[0] if lo_state is not None else 0.0
+    while hi - lo > tol:
+        mid = 0.5 * (lo + hi)
+        cfg = fwd.configuration(mid, lo_state)
+        if fwd.prediction(mid, cfg).buckled[i]:
+            hi = mid
+        else:
+            lo, lo_state = mid, (mid, cfg.state)
+    return 0.5 * (lo + hi)
+
+
+def critical_strain(precursor: Precursor, strain_max: float, **kwargs) -> float:
+    """Strain at which the last ribbon buckles (see :func:`buckling_sequence`)."""
+    return buckling_sequence(precursor, strain_max, **kwargs).critical_strain
