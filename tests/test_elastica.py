@@ -310,7 +310,7 @@ def test_shortening_series():
 
 
 def test_m_ends_touch():
-    """Reference: AGM root by brentq, the literal 0.826114766 (MODEL.md: 0.826115)
+    """Reference: AGM root by brentq, the literal 0.826114766 (docs/mapping.md)
     and a sign change of chord_ratio across it."""
     assert abs(M_TOUCH - 0.826114766) <= 5e-10
     agm_root = optimize.brentq(lambda x: 1.0 - _agm(x)[2], 0.8, 0.85, xtol=1e-16, rtol=4 * EPS)
@@ -385,7 +385,7 @@ def test_round_trip_apex_to_chord_dense():
 
 
 def test_semicircle_like_ratio():
-    """Reference: MODEL.md section 2 (h/c = 1/2 needs m ~= 0.3248, rho ~= 0.6593)
+    """Reference: docs/mapping.md (h/c = 1/2 needs m ~= 0.3248, rho ~= 0.6593)
     and the AGM ratio k / (2E - K) at the returned m."""
     m = el.m_from_apex_to_chord(0.5)
     assert m == pytest.approx(0.3248, abs=1e-4)

@@ -45,7 +45,7 @@ def test_droplet_eta_x_matches_quadrature_of_the_exact_curves():
     eta_x = brentq(lambda e: mapped_length(e) - true_length, 0.1, 1.0, xtol=1e-14)
     assert mp.eta_x == pytest.approx(eta_x, rel=2e-6)
     assert mp.eps_re == pytest.approx(1 / eta_x - 1, rel=2e-5)
-    # MODEL.md's sanity check: ~0.15 for this droplet
+    # docs/mapping.md's sanity check: ~0.15 for this droplet
     assert 0.14 < mp.eps_re < 0.16
 
 
