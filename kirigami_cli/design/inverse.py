@@ -198,6 +198,7 @@ def affine_mapping(target: Target) -> Mapping:
             ring = close_upper_half(target.boundary)
             preserved = target.boundary
     else:
+        assert target.backbone is not None  # a Target has a backbone or a boundary
         boundary_derived = True
         preserved = boundary_from_backbone(target.backbone, q)
         ring = close_upper_half(preserved)
@@ -250,6 +251,7 @@ def local_mapping(target: Target) -> Mapping:
     if target.boundary is not None:
         upper, derived = target.boundary, False
     else:
+        assert target.backbone is not None  # a Target has a backbone or a boundary
         upper, derived = boundary_from_backbone(target.backbone, q), True
     if target.backbone is not None and target.boundary is not None:
         z = np.interp(upper[:, 0], target.backbone[:, 0], target.backbone[:, 1])

@@ -26,7 +26,10 @@ _BEZIER_TABLE = 4096
 class Segment(abc.ABC):
     """One primitive. Subclasses give ``length`` and ``at_arclength``."""
 
-    length: float
+    @property
+    @abc.abstractmethod
+    def length(self) -> float:
+        """Arc length (mm)."""
 
     @property
     def start(self) -> np.ndarray:

@@ -117,7 +117,7 @@ class Precursor:
     def ribbons(self) -> tuple[Ribbon, ...]:
         """The discrete ribbons between consecutive slits."""
         inner = inner_region(self.polygon, self.boundary_width)
-        out = []
+        out: list[Ribbon] = []
         for a, b in zip(self.slits[:-1], self.slits[1:], strict=True):
             x = 0.5 * (a.x + b.x)
             span = _vertical_span(inner, x)
@@ -231,7 +231,7 @@ def build_precursor(
     xs = centre + (np.arange(n_slits) - 0.5 * (n_slits - 1)) * pitch
     if slit_x is not None:
         xs, min_slit_length = np.asarray(slit_x, float), GEOM_TOL
-    slits = []
+    slits: list[Slit] = []
     for x in xs:
         span = _vertical_span(inner, float(x))
         if span is None or span[1] - span[0] < min_slit_length:
