@@ -34,13 +34,12 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 import bench_elastica  # noqa: E402
 
-from kirigami_cli import forward  # noqa: E402
 from kirigami_cli.design.pipeline import make_design  # noqa: E402
 from kirigami_cli.design.verify import TargetShape, compare  # noqa: E402
 from kirigami_cli.geometry.outline import upper_half  # noqa: E402
 from kirigami_cli.geometry.precursor import build_precursor  # noqa: E402
 from kirigami_cli.io.target_file import load_target  # noqa: E402
-from kirigami_cli.mechanics import boundary, elastica
+from kirigami_cli.mechanics import boundary, elastica, forward
 
 VASE = Path(__file__).resolve().parent.parent / "designs" / "vase.toml"
 

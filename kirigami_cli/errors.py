@@ -4,11 +4,19 @@ Every error a user can cause derives from :class:`KirigamiError`. The CLI catche
 exactly this base class, prints ``str(error)`` as one line and exits with
 ``error.exit_code``; anything else is a bug and is allowed to show a traceback.
 
+The numerics (``geometry``, ``mechanics``) check their arguments too, but a
+violation there is a bug of the caller, not the user's mistake: it raises plain
+``ValueError`` or ``TypeError``. User input is validated where it enters (the
+readers in ``io`` and the command line) and refused there with an
+:class:`InputError`.
+
 Exit codes
 ----------
-2  InputError       the input is malformed or out of range (fix the file / option)
-3  DesignError      the input is valid but no working design exists for it
-4  OutputError      the output could not be written (permissions, disk)
+2  InputError        the input is malformed or out of range (fix the file / option)
+3  DesignError       the input is valid but no working design exists for it
+   ConvergenceError  a solver did not converge (retried where a retry can help)
+   MethodRefused     an inverse method cannot handle the target (``auto`` moves on)
+4  OutputError       the output could not be written (permissions, disk)
 """
 
 from __future__ import annotations
@@ -44,6 +52,25 @@ class DesignError(KirigamiError):
     """The input is valid but cannot be turned into a working design."""
 
     exit_code = 3
+
+
+class ConvergenceError(DesignError):
+    """A solver stopped without converging (the energy model's equilibrium, a fit).
+
+    The only failure the retry paths catch: the forward model's continuation
+    retries a failed strain step in smaller sub-steps, the ``optimize`` method
+    scores an unsolvable trial as a poor one, ``auto`` moves on to the next
+    method. When no retry recovers it, the user sees it as a :class:`DesignError`
+    (exit code 3, one line).
+    """
+
+
+class MethodRefused(DesignError):
+    """An inverse method cannot handle this target (its mapping does not exist for it).
+
+    ``--method auto`` records the reason and moves on to the next method; asked
+    for directly, the method's refusal is a :class:`DesignError` like any other.
+    """
 
 
 class OutputError(KirigamiError):

@@ -1,4 +1,4 @@
-"""Shared fixtures: paths, a target-file writer, and the installed command."""
+"""Shared fixtures: paths, a target-file writer, the command in-process and installed."""
 
 from __future__ import annotations
 
@@ -79,17 +79,30 @@ class CliResult:
         return [line for line in self.stderr.splitlines() if line.startswith("kirigami: error:")]
 
 
-@pytest.fixture
-def cli():
-    """Run ``kirigami ARGS...`` in-process (click's CliRunner): ``cli(*args) -> CliResult``."""
+def run_cli(*args, cwd: Path | None = None) -> CliResult:
+    """Run ``kirigami ARGS...`` in-process (click's CliRunner), in ``cwd`` if given.
+
+    The command's own error handling runs as in the installed command (one
+    ``kirigami: error:`` line, the exit code); an exception that escapes it is a
+    bug and fails the test with its traceback.
+    """
+    import os
+
     from click.testing import CliRunner
 
     from kirigami_cli.cli import main
 
-    runner = CliRunner()
+    before = os.getcwd()
+    if cwd is not None:
+        os.chdir(cwd)
+    try:
+        result = CliRunner().invoke(main, [str(a) for a in args], catch_exceptions=False)
+    finally:
+        os.chdir(before)
+    return CliResult(result.exit_code, result.stdout, result.stderr)
 
-    def _run(*args) -> CliResult:
-        result = runner.invoke(main, [str(a) for a in args], catch_exceptions=False)
-        return CliResult(result.exit_code, result.stdout, result.stderr)
 
-    return _run
+@pytest.fixture
+def cli():
+    """Run ``kirigami ARGS...`` in-process: ``cli(*args, cwd=None) -> CliResult``."""
+    return run_cli

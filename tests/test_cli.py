@@ -1,13 +1,23 @@
-"""The installed `kirigami` command, run as a user runs it."""
+"""The `kirigami` command: in-process (click's CliRunner) for speed, and a few runs of
+the installed command as a user runs it (start-up, a whole design, byte-identical
+files across processes)."""
 
 import subprocess
 
+import click
 import pytest
-from conftest import DESIGNS, DOME
+from conftest import DESIGNS, DOME, run_cli
+
+from kirigami_cli import defaults
+from kirigami_cli.cli import design, predict
+from kirigami_cli.mechanics import forward
 
 
 def run(exe, *args, cwd=None):
     return subprocess.run([exe, *map(str, args)], capture_output=True, text=True, cwd=cwd)
+
+
+# ------------------------------------------------------- the installed command
 
 
 def test_version_and_help(kirigami_exe):
@@ -26,19 +36,25 @@ def test_design_writes_files_and_prints_eps_re_first(kirigami_exe, tmp_path):
         assert (tmp_path / f"droplet.{ext}").stat().st_size > 0
 
 
-def test_format_option_limits_outputs(kirigami_exe, tmp_path):
-    out = run(kirigami_exe, "design", DESIGNS / "vase.toml", "-o", tmp_path, "--format", "svg")
-    assert out.returncode == 0, out.stderr
-    assert sorted(p.name for p in tmp_path.iterdir()) == ["vase.svg"]
-
-
 def test_same_input_gives_byte_identical_files(kirigami_exe, tmp_path):
+    """The installed command in a fresh process, and the command in this one."""
     a, b = tmp_path / "a", tmp_path / "b"
-    for d in (a, b):
-        out = run(kirigami_exe, "design", DESIGNS / "droplet.toml", "-o", d, "--preview")
-        assert out.returncode == 0, out.stderr
+    out = run(kirigami_exe, "design", DESIGNS / "droplet.toml", "-o", a, "--preview")
+    assert out.returncode == 0, out.stderr
+    here = run_cli("design", DESIGNS / "droplet.toml", "-o", b, "--preview")
+    assert here.code == 0, here.stderr
+    assert here.stdout == out.stdout.replace(str(a), str(b))
     for ext in ("dxf", "svg", "json", "png"):
         assert (a / f"droplet.{ext}").read_bytes() == (b / f"droplet.{ext}").read_bytes(), ext
+
+
+# ------------------------------------------------------------------- in-process
+
+
+def test_format_option_limits_outputs(cli, tmp_path):
+    out = cli("design", DESIGNS / "vase.toml", "-o", tmp_path, "--format", "svg")
+    assert out.code == 0, out.stderr
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["vase.svg"]
 
 
 @pytest.mark.parametrize(
@@ -52,36 +68,104 @@ def test_same_input_gives_byte_identical_files(kirigami_exe, tmp_path):
         (["design", "{target}", "--no-such-option"], 2, "No such option '--no-such-option'"),
         (["design", "{target}", "--material", "gold"], 2, "sheet.material: unknown material"),
         (["design", "{target}", "--stroke-width", "0"], 2, "--stroke-width: must be > 0"),
+        (["design", "{target}", "--kerf", "-1"], 2, "--kerf: must be >= 0, not -1"),
+        (["design", "{target}", "--kerf", "11"], 2, "--kerf: must be <= 10, not 11"),
+        (["design", "{target}", "--reference-square", "0"], 2, "--reference-square: must be > 0"),
+        (["design", "{target}", "--tolerance", "200"], 2, "--tolerance: must be <= 100, not 200"),
+        (["design", "{target}", "--max-error", "-5"], 2, "--max-error: must be > 0, not -5"),
+        (["design", "{target}", "--method", "best"], 2, "Invalid value for '--method'"),
+        (
+            ["design", "{target}", "--method", "auto", "--no-verify"],
+            2,
+            "kirigami: error: --method auto needs the forward model; drop --no-verify",
+        ),
+        (
+            ["design", "{target}", "--rounded-ends"],
+            2,
+            "kirigami: error: rounded_ends: rounded ends need slit_style='slot'",
+        ),
         (["design", "{target}", "--boundary-width", "30"], 3, "leaves no room for ribbons"),
         (["design", "{target}", "--thickness", "6"], 3, "peak bending strain"),
     ],
 )
-def test_errors_are_one_line_with_distinct_exit_codes(
-    kirigami_exe, write_target, args, code, message
-):
+def test_errors_are_one_line_with_distinct_exit_codes(cli, write_target, args, code, message):
     target = write_target(DOME)
-    out = run(kirigami_exe, *[a.replace("{target}", str(target)) for a in args], cwd=target.parent)
-    assert out.returncode == code, out.stderr
+    out = cli(*[a.replace("{target}", str(target)) for a in args], cwd=target.parent)
+    assert out.code == code, out.stderr
     lines = out.stderr.strip().splitlines()
     assert len(lines) == 1 and message in lines[0], out.stderr
-    assert "Traceback" not in out.stderr
+    assert "Traceback" not in out.stderr and out.stdout == ""
     assert not any(p.suffix in {".dxf", ".svg", ".json"} for p in target.parent.iterdir())
 
 
-def test_failed_run_leaves_existing_outputs_untouched(kirigami_exe, write_target):
+def test_failed_run_leaves_existing_outputs_untouched(cli, write_target):
     target = write_target(DOME)
     out_dir = target.parent / "out"
-    assert run(kirigami_exe, "design", target, "-o", out_dir).returncode == 0
+    assert cli("design", target, "-o", out_dir).code == 0
     before = {p.name: p.read_bytes() for p in out_dir.iterdir()}
-    bad = run(kirigami_exe, "design", target, "-o", out_dir, "--boundary-width", "30")
-    assert bad.returncode == 3
+    bad = cli("design", target, "-o", out_dir, "--boundary-width", "30")
+    assert bad.code == 3
     assert {p.name: p.read_bytes() for p in out_dir.iterdir()} == before
 
 
-def test_unwritable_output_is_an_output_error(kirigami_exe, write_target):
+def test_unwritable_output_is_an_output_error(cli, write_target):
     target = write_target(DOME)
     blocker = target.parent / "file"
     blocker.write_text("not a directory")
-    out = run(kirigami_exe, "design", target, "-o", blocker / "sub")
-    assert out.returncode == 4, out.stderr
+    out = cli("design", target, "-o", blocker / "sub")
+    assert out.code == 4, out.stderr
     assert len(out.stderr.strip().splitlines()) == 1 and "Traceback" not in out.stderr
+
+
+def test_quiet_prints_nothing_and_the_summary_ends_with_the_files(cli, write_target):
+    target = write_target(DOME)
+    quiet = cli("design", target, "-o", target.parent / "q", "-q")
+    assert quiet.code == 0 and quiet.stdout == "" and quiet.stderr == ""
+    loud = cli("design", target, "-o", target.parent / "l", "--format", "json,svg")
+    lines = loud.stdout.splitlines()
+    assert lines[0].startswith("dome: eps_re = ")
+    assert (
+        lines[-1]
+        == f"  wrote {target.parent / 'l' / 'dome.svg'}, {target.parent / 'l' / 'dome.json'}"
+    )
+
+
+# ------------------------------------------------------------- the defaults
+
+
+def _option(command: click.Command, name: str) -> click.Option:
+    (option,) = [p for p in command.params if p.name == name]
+    assert isinstance(option, click.Option)
+    return option
+
+
+@pytest.mark.parametrize(
+    "command, name, default",
+    [
+        (design, "method", defaults.METHOD),
+        (design, "tolerance", defaults.TOLERANCE),
+        (design, "max_error", defaults.MAX_ERROR),
+        (design, "slit_style", defaults.SLIT_STYLE),
+        (design, "kerf", defaults.KERF),
+        (design, "stroke_width", defaults.STROKE_WIDTH),
+        (design, "min_ligament", defaults.MIN_LIGAMENT),
+        (design, "formats", ",".join(defaults.DESIGN_OUTPUTS)),
+        (predict, "model", defaults.MODEL),
+        (predict, "boundary_samples", defaults.BOUNDARY_SAMPLES),
+        (predict, "formats", ",".join(defaults.PREDICT_OUTPUTS)),
+    ],
+)
+def test_options_show_the_librarys_defaults(command, name, default):
+    option = _option(command, name)
+    assert option.default == default and option.show_default
+
+
+def test_choices_are_the_librarys():
+    assert tuple(_option(design, "method").type.choices) == defaults.METHODS
+    assert tuple(_option(design, "slit_style").type.choices) == defaults.SLIT_STYLES
+    assert tuple(_option(predict, "model").type.choices) == defaults.MODELS
+
+
+def test_the_forward_models_default_resolution_is_the_shared_one():
+    # mechanics keeps its own name for it; the two must not drift apart
+    assert forward.DEFAULT_BOUNDARY_SAMPLES == defaults.BOUNDARY_SAMPLES

@@ -14,9 +14,11 @@ from pathlib import Path
 import ezdxf
 import numpy as np
 import pytest
-from conftest import DESIGNS
+from conftest import DESIGNS, run_cli
 from ezdxf import bbox
 from shapely.geometry import LineString, Polygon
+
+from kirigami_cli.io.export import checksums
 
 GOLDEN = Path(__file__).parent / "golden"
 NAMES = ["droplet", "vase"]
@@ -24,15 +26,12 @@ SVG_NS = "{http://www.w3.org/2000/svg}"
 
 
 @pytest.fixture(scope="module")
-def built(tmp_path_factory, kirigami_exe):
+def built(tmp_path_factory):
+    """The bundled designs as `kirigami design NAME.toml -q` writes them (in-process)."""
     out = tmp_path_factory.mktemp("designs")
     for name in NAMES:
-        done = subprocess.run(
-            [kirigami_exe, "design", DESIGNS / f"{name}.toml", "-o", out, "-q"],
-            capture_output=True,
-            text=True,
-        )
-        assert done.returncode == 0, done.stderr
+        done = run_cli("design", DESIGNS / f"{name}.toml", "-o", out, "-q")
+        assert done.code == 0, done.stderr
     return out
 
 
@@ -104,6 +103,84 @@ def test_bundled_eps_re_are_close_to_the_papers():
     eps = {n: json.loads((GOLDEN / f"{n}.json").read_text())["eps_re"] for n in NAMES}
     assert 0.14 <= eps["droplet"] <= 0.16
     assert 0.07 <= eps["vase"] <= 0.10
+
+
+# --------------------------------------------------------- the library call
+
+
+def test_design_run_renders_what_the_command_writes(built, tmp_path):
+    """run_design + DesignRun.files: the command's bytes, with no file touched."""
+    from kirigami_cli.app.design_run import run_design
+
+    run = run_design(DESIGNS / "vase.toml")
+    files = run.files(tmp_path / "nowhere", ("svg", "dxf", "json"))
+    assert not (tmp_path / "nowhere").exists()
+    assert [p.name for p in files] == ["vase.svg", "vase.dxf", "vase.json"]
+    for path, content in files.items():
+        assert content.encode() == (built / path.name).read_bytes(), path.name
+    report = json.loads(files[tmp_path / "nowhere" / "vase.json"])
+    assert report["outputs"] == checksums({p: files[p] for p in list(files)[:2]})
+    assert report["warnings"] == list(run.warnings) == []
+    assert run.name == "vase" and run.grips is None
+
+
+def test_design_run_summary_is_what_the_command_prints(tmp_path):
+    from kirigami_cli.app.design_run import design_options, run_design
+
+    args = ["--grip-tabs", "12", "--bed-size", "60x100", "--no-verify", "--format", "json"]
+    done = run_cli("design", DESIGNS / "vase.toml", "-o", tmp_path, *args)
+    assert done.code == 0, done.stderr
+    opts = design_options(grip_tabs=12.0, bed_size="60x100", verify=False)
+    run = run_design(DESIGNS / "vase.toml", opts)
+    assert done.stdout == f"{run.summary()}\n  wrote {tmp_path / 'vase.json'}\n"
+    assert done.stderr == "".join(f"kirigami: warning: {w}\n" for w in run.warnings)
+    assert run.warnings == run.fabrication_warnings and "turned by 90 degrees" in run.warnings[0]
+    assert run.summary().splitlines()[-1] == run.grips.summary()
+    assert run.report()["grip_tabs"] == run.grips.as_dict()
+    assert run.report()["grip_tabs"]["roots_mm"]["flat"] == run.design.grip_distance[0]
+
+
+def test_design_run_of_a_flat_sheet(tmp_path):
+    from kirigami_cli.app.design_run import run_design
+
+    run = run_design(DESIGNS / "fig1" / "circle.toml")
+    assert run.design.mapping is None and run.title() == "fig1-circle"
+    assert run.summary().splitlines()[1].startswith("  (a [precursor] file: no target")
+    files = run.files(tmp_path, ["dxf", "dxf", "json"])
+    assert [p.name for p in files] == ["fig1-circle.dxf", "fig1-circle.json"]
+
+
+@pytest.mark.parametrize(
+    "kwargs, message",
+    [
+        ({"kerf": -0.1}, r"^kerf: must be >= 0, not -0\.1$"),
+        ({"stroke_width": 0.0}, r"^stroke_width: must be > 0, not 0$"),
+        ({"reference_square": 501.0}, r"^reference_square: must be <= 500, not 501$"),
+        ({"min_ligament": float("nan")}, r"^min_ligament: must be finite, not nan$"),
+        ({"tolerance": 0.0}, r"^tolerance: must be > 0, not 0$"),
+        ({"max_error": 1e4}, r"^max_error: must be <= 1000, not 10000$"),
+        ({"method": "best"}, r"^method: must be one of affine, local, optimize, auto, not 'best'$"),
+        ({"boundary_samples": 4}, r"^boundary_samples: must be >= 8, not 4$"),
+        ({"slit_style": "dotted"}, r"^slit_style: must be one of line, slot, not 'dotted'$"),
+    ],
+)
+def test_design_options_name_their_parameters(kwargs, message):
+    from kirigami_cli.app.design_run import design_options
+    from kirigami_cli.errors import InputError
+
+    with pytest.raises(InputError, match=message):
+        design_options(**kwargs)
+
+
+def test_design_run_refuses_an_unknown_format(tmp_path):
+    from kirigami_cli.app.design_run import run_design
+    from kirigami_cli.errors import InputError
+
+    run = run_design(DESIGNS / "fig1" / "square.toml")
+    with pytest.raises(
+        InputError, match=r"^formats: must be one of dxf, svg, json, png, not 'pdf'"
+    ):
+        run.files(tmp_path, ("dxf", "pdf"))
 
 
 if __name__ == "__main__" and "--update" in sys.argv:

@@ -1,4 +1,8 @@
-"""Tests of :mod:`kirigami_cli.mechanics.elastica` against independent references.
+"""Tests of the closed-form elastica against independent references.
+
+Covers :mod:`kirigami_cli.mechanics.elastica` (shape and inverses), its kernels in
+:mod:`kirigami_cli.mechanics.elliptic`, :mod:`kirigami_cli.mechanics.ribbon_energy`
+and :mod:`kirigami_cli.mechanics.geodesic_fit`.
 
 The closed form is never checked against itself. The references are:
 
@@ -26,8 +30,9 @@ from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 from scipy import integrate, optimize, special
 
-from kirigami_cli.errors import InputError
+from kirigami_cli.errors import KirigamiError
 from kirigami_cli.mechanics import elastica as el
+from kirigami_cli.mechanics import elliptic, geodesic_fit, ribbon_energy
 
 EPS = float(np.finfo(float).eps)
 M_TOUCH = el.M_ENDS_TOUCH
@@ -190,7 +195,7 @@ def test_energy_matches_ode(ode_runs):
     _, runs = ode_runs
     for m, (_, _, _, _, u_half_over_m) in runs:
         u_ode = 2.0 * m * u_half_over_m[-1]
-        assert el.energy(m, 1.0, 1.0) == pytest.approx(u_ode, rel=1e-12), m
+        assert ribbon_energy.energy(m, 1.0, 1.0) == pytest.approx(u_ode, rel=1e-12), m
 
 
 def test_shape_scales_with_length():
@@ -235,7 +240,7 @@ def test_y_avoids_ellipeinc_defect():
         s = frac * ell / 2
         sn2, _ = integrate.quad(lambda x: special.ellipj(lam * x, m)[0] ** 2, 0.0, s, epsabs=1e-17)
         assert s - el.shape(m, ell, s)[0] == pytest.approx(2 * m * sn2, rel=1e-13)
-        y_ellipj = el._ellipj_y_cn(np.float64(m), np.array(2 * s / ell))[0] * ell / 2
+        y_ellipj = elliptic.ellipj_y_cn(np.float64(m), np.array(2 * s / ell))[0] * ell / 2
         assert s - y_ellipj == pytest.approx(2 * m * sn2, rel=1e-13)
     rng = np.random.default_rng(7)
     mm = rng.uniform(0.0, 0.82, 2000)
@@ -255,8 +260,8 @@ def test_theta_series_agree_with_ellipj():
     max difference ~5e-15 of l/2, largest near m = 0.99)."""
     m = np.concatenate([[0.0, 1e-300, 1e-12], np.linspace(1e-6, 0.99, 97)])[:, None]
     t = np.linspace(-1.0, 1.0, 2001)
-    y_theta, cn_theta = el._y_cn(m, t)
-    y_ellipj, cn_ellipj = el._ellipj_y_cn(m, t)
+    y_theta, cn_theta = elliptic.y_cn(m, t)
+    y_ellipj, cn_ellipj = elliptic.ellipj_y_cn(m, t)
     assert np.max(np.abs(y_theta - y_ellipj)) < 1e-14
     assert np.max(np.abs(cn_theta - cn_ellipj)) < 1e-14
     assert np.all(cn_theta >= 0.0) and np.all(cn_theta[:, [0, -1]] == 0.0)
@@ -430,20 +435,23 @@ def test_inverses_are_vectorised():
         (el.shape, (np.nan, 10.0, 0.0)),
         (el.curvature, (0.3, 10.0, [0.0, np.nan])),
         (el.wavenumber, (0.3, 0.0)),
-        (el.energy, (0.3, 10.0, -1.0)),
-        (el.end_load, (0.3, np.inf, 1.0)),
-        (el.energy_from_chord, (0.0, 10.0, 1.0)),
-        (el.energy_from_chord, (-1.0, 10.0, 1.0)),
-        (el.energy_from_chord, (5.0, 10.0, np.nan)),
-        (el.bending_stiffness, (3500.0, 0.5, 0.127, 1.5)),
-        (el.bending_stiffness, (3500.0, 0.38, 0.0, 1.5)),
+        (ribbon_energy.energy, (0.3, 10.0, -1.0)),
+        (ribbon_energy.end_load, (0.3, np.inf, 1.0)),
+        (ribbon_energy.energy_from_chord, (0.0, 10.0, 1.0)),
+        (ribbon_energy.energy_from_chord, (-1.0, 10.0, 1.0)),
+        (ribbon_energy.energy_from_chord, (5.0, 10.0, np.nan)),
+        (ribbon_energy.bending_stiffness, (3500.0, 0.5, 0.127, 1.5)),
+        (ribbon_energy.bending_stiffness, (3500.0, 0.38, 0.0, 1.5)),
         (el.peak_bending_strain, (0.3, 10.0, -0.1)),
     ],
 )
-def test_bad_arguments_raise_input_error(func, args):
-    """Reference: the documented argument ranges."""
-    with pytest.raises(InputError):
+def test_bad_arguments_raise_value_error(func, args):
+    """Reference: the documented argument ranges. A violation is the caller's bug, not
+    the user's mistake: a plain ValueError (TypeError for a non-number), never a
+    KirigamiError that the CLI would print as a one-line input problem."""
+    with pytest.raises((ValueError, TypeError)) as info:
         func(*args)
+    assert not isinstance(info.value, KirigamiError)
 
 
 # --------------------------------------------------------------------------
@@ -463,7 +471,7 @@ def test_energy_vs_quad(m):
         epsrel=2e-14,
         limit=200,
     )
-    assert el.energy(m, ell, b) == pytest.approx(ref, rel=1e-13)
+    assert ribbon_energy.energy(m, ell, b) == pytest.approx(ref, rel=1e-13)
 
 
 def test_end_load_is_minus_energy_slope():
@@ -475,14 +483,14 @@ def test_end_load_is_minus_energy_slope():
     ell, b = 30.0, 2.5
     chord = ell * np.array([0.02, 0.1, 0.4, 0.6593, 0.9, 0.99, 0.9999])
     h = 1e-5 * ell
-    up = el.energy_from_chord(chord + h, ell, b)[0]
-    dn = el.energy_from_chord(chord - h, ell, b)[0]
+    up = ribbon_energy.energy_from_chord(chord + h, ell, b)[0]
+    dn = ribbon_energy.energy_from_chord(chord - h, ell, b)[0]
     fd = (up - dn) / (2 * h)
-    u, du = el.energy_from_chord(chord, ell, b)
+    u, du = ribbon_energy.energy_from_chord(chord, ell, b)
     np.testing.assert_allclose(du, fd, rtol=1e-7)
     m = el.m_from_chord_ratio(chord / ell)
-    np.testing.assert_allclose(du, -el.end_load(m, ell, b), rtol=1e-15)
-    np.testing.assert_allclose(u, el.energy(m, ell, b), rtol=1e-14)
+    np.testing.assert_allclose(du, -ribbon_energy.end_load(m, ell, b), rtol=1e-15)
+    np.testing.assert_allclose(u, ribbon_energy.energy(m, ell, b), rtol=1e-14)
 
 
 def test_euler_load_limit():
@@ -490,13 +498,13 @@ def test_euler_load_limit():
     K^2 = (pi^2/4)(1 + m/2 + 11 m^2/32 + ...)."""
     ell, b = 12.0, 0.8
     p_euler = np.pi**2 * b / ell**2
-    assert el.end_load(0.0, ell, b) == pytest.approx(p_euler, rel=2 * EPS)
+    assert ribbon_energy.end_load(0.0, ell, b) == pytest.approx(p_euler, rel=2 * EPS)
     for m in (1e-12, 1e-8, 1e-5):
-        assert el.end_load(m, ell, b) / p_euler == pytest.approx(
+        assert ribbon_energy.end_load(m, ell, b) / p_euler == pytest.approx(
             1 + m / 2 + 11 * m * m / 32, rel=2e-15
         )
     # just buckled: U ~ P_euler * (l - c) and dU/dc -> -P_euler
-    u, du = el.energy_from_chord(ell * (1 - 1e-9), ell, b)
+    u, du = ribbon_energy.energy_from_chord(ell * (1 - 1e-9), ell, b)
     assert u == pytest.approx(p_euler * ell * 1e-9, rel=1e-8)
     assert du == pytest.approx(-p_euler, rel=1e-8)
 
@@ -505,21 +513,21 @@ def test_energy_from_chord_unbuckled_and_vectorised():
     """Reference: the definition (taut ribbon has no energy) and elementwise calls."""
     ell = np.array([10.0, 10.0, 10.0, 20.0])
     chord = np.array([10.0, 12.0, 5.0, 19.0])
-    u, du = el.energy_from_chord(chord, ell, 1.5)
+    u, du = ribbon_energy.energy_from_chord(chord, ell, 1.5)
     assert u.shape == du.shape == (4,)
     assert u[0] == u[1] == du[0] == du[1] == 0.0
     for i in (2, 3):
         m = el.m_from_chord_ratio(chord[i] / ell[i])
-        assert u[i] == pytest.approx(el.energy(m, ell[i], 1.5), rel=1e-14)
-        assert du[i] == pytest.approx(-el.end_load(m, ell[i], 1.5), rel=1e-15)
-    u0, du0 = el.energy_from_chord(10.0, 10.0, 1.5)
+        assert u[i] == pytest.approx(ribbon_energy.energy(m, ell[i], 1.5), rel=1e-14)
+        assert du[i] == pytest.approx(-ribbon_energy.end_load(m, ell[i], 1.5), rel=1e-15)
+    u0, du0 = ribbon_energy.energy_from_chord(10.0, 10.0, 1.5)
     assert u0 == 0.0 and du0 == 0.0
-    assert el.energy_from_chord(np.ones((2, 3)), 2.0, 1.0)[0].shape == (2, 3)
+    assert ribbon_energy.energy_from_chord(np.ones((2, 3)), 2.0, 1.0)[0].shape == (2, 3)
 
 
 def test_bending_stiffness_and_strain():
     """Reference: hand arithmetic for the paper's PET ribbon and kappa_max = 4kK/l."""
-    b = el.bending_stiffness(3500.0, 0.38, 0.127, 1.5)
+    b = ribbon_energy.bending_stiffness(3500.0, 0.38, 0.127, 1.5)
     assert b == pytest.approx(3500.0 * 0.127**3 * 1.5 / (12 * (1 - 0.38**2)), rel=1e-15)
     m, ell, t = 0.3, 20.0, 0.127
     kmax = 4 * math.sqrt(m) * special.ellipk(m) / ell
@@ -547,7 +555,7 @@ def test_fit_recovers_exact_elastica(m):
     ~1e-14); the start from the data's h/c is off because the apex is not sampled."""
     rng = np.random.default_rng(int(m * 1e6))
     ell, yc = 40.0, 3.7
-    fit = el.fit_geodesic(_sample(m, ell, yc, 120, rng))
+    fit = geodesic_fit.fit_geodesic(_sample(m, ell, yc, 120, rng))
     chord = el.chord_ratio(m) * ell
     assert fit.m == pytest.approx(m, rel=1e-8)
     assert fit.chord == pytest.approx(chord, rel=1e-8)
@@ -564,9 +572,9 @@ def test_fit_is_translation_invariant_and_order_free():
     the point order changes nothing."""
     rng = np.random.default_rng(3)
     pts = _sample(0.6, 25.0, 0.0, 80, rng)
-    a = el.fit_geodesic(pts)
-    b = el.fit_geodesic(pts + [123.4, 0.0])
-    c = el.fit_geodesic(pts[::-1])
+    a = geodesic_fit.fit_geodesic(pts)
+    b = geodesic_fit.fit_geodesic(pts + [123.4, 0.0])
+    c = geodesic_fit.fit_geodesic(pts[::-1])
     for f in (b, c):
         assert f.m == pytest.approx(a.m, rel=1e-10)
         assert f.chord == pytest.approx(a.chord, rel=1e-10)
@@ -579,7 +587,7 @@ def test_fit_semicircle():
     that is clearly nonzero yet small (measured rms ~2.3 % of R), with h/c near 1/2."""
     radius = 10.0
     th = np.linspace(0.0, np.pi, 201)
-    fit = el.fit_geodesic(np.column_stack([radius * np.cos(th), radius * np.sin(th)]))
+    fit = geodesic_fit.fit_geodesic(np.column_stack([radius * np.cos(th), radius * np.sin(th)]))
     assert 1e-3 * radius < fit.residual_rms < 0.05 * radius
     assert fit.residual_max < 0.1 * radius
     assert fit.residual_max >= fit.residual_rms
@@ -595,7 +603,7 @@ def test_fit_noisy_elastica():
     ell = 30.0
     pts = _sample(0.4, ell, -2.0, 400, rng)
     pts += rng.normal(scale=1e-3 * ell, size=pts.shape)
-    fit = el.fit_geodesic(pts)
+    fit = geodesic_fit.fit_geodesic(pts)
     assert fit.m == pytest.approx(0.4, rel=0.01)
     assert fit.residual_rms == pytest.approx(1e-3 * ell, rel=0.2)
 
@@ -615,9 +623,11 @@ def test_fit_noisy_elastica():
 )
 def test_fit_bad_input(points):
     """Reference: the documented input contract (n >= 5, shape (n, 2), finite,
-    distinct ends, something above the sheet plane)."""
-    with pytest.raises(InputError):
-        el.fit_geodesic(points)
+    distinct ends, something above the sheet plane). The target reader refuses a bad
+    geodesic before the fit sees it, so here a violation is a caller's bug."""
+    with pytest.raises((ValueError, TypeError)) as info:
+        geodesic_fit.fit_geodesic(points)
+    assert not isinstance(info.value, KirigamiError)
 
 
 # --------------------------------------------------------------------------
@@ -665,8 +675,8 @@ def test_no_nan_for_valid_input(m, ell, frac):
         el.wavenumber(m, ell),
         el.apex_height(m, ell),
         el.max_curvature(m, ell),
-        el.energy(m, ell, 1.0),
-        el.end_load(m, ell, 1.0),
+        ribbon_energy.energy(m, ell, 1.0),
+        ribbon_energy.end_load(m, ell, 1.0),
     ]
     assert all(np.isfinite(v) for v in values)
     assert z >= 0.0 and values[2] >= 0.0
@@ -686,7 +696,7 @@ def test_no_nan_for_valid_input(m, ell, frac):
 )
 def test_no_nan_in_inverses_and_chord_energy(chord, q, delta):
     """Property: inverses and energy_from_chord stay finite and in range."""
-    u, du = el.energy_from_chord(chord, 1.0, 1.0)
+    u, du = ribbon_energy.energy_from_chord(chord, 1.0, 1.0)
     assert np.isfinite(u) and np.isfinite(du) and u >= 0.0 and du <= 0.0
     m = el.m_from_apex_to_chord(q)
     assert np.isfinite(m) and 0.0 <= m <= M_TOUCH

@@ -5,17 +5,15 @@ from __future__ import annotations
 import io
 import json
 import re
-import subprocess
-from subprocess import PIPE
 
 import ezdxf
 import numpy as np
 import pytest
-from conftest import DESIGNS, DOME
+from conftest import DESIGNS, DOME, run_cli
 from shapely.geometry import Point, Polygon
 
+from kirigami_cli.defaults import MIN_LIGAMENT
 from kirigami_cli.design.fabrication import (
-    DEFAULT_MIN_LIGAMENT,
     check_bed_size,
     check_layout,
     fabrication_options,
@@ -96,7 +94,7 @@ def test_bundled_designs_pass_every_check(designs, name, style):
     warnings = check_layout(
         d.precursor,
         layout,
-        min_ligament=DEFAULT_MIN_LIGAMENT,
+        min_ligament=MIN_LIGAMENT,
         kerf=options.get("kerf", 0.0),
         bed_size=(600.0, 400.0),
     )
@@ -436,23 +434,25 @@ def test_bed_size_forms(text):
     [
         (
             {"bed_size": "600"},
-            r"^--bed-size: must be WIDTHxHEIGHT in mm, e\.g\. 600x400, not '600'$",
+            r"^bed_size: must be WIDTHxHEIGHT in mm, e\.g\. 600x400, not '600'$",
         ),
-        ({"bed_size": "axb"}, r"^--bed-size: must be WIDTHxHEIGHT"),
-        ({"bed_size": "600x0"}, r"^--bed-size: must be finite, > 0"),
-        ({"bed_size": "nanx400"}, r"^--bed-size: must be finite"),
-        ({"bed_size": "1e9x400"}, r"^--bed-size: must be finite, > 0 and <= 10000 mm"),
-        ({"min_ligament": 0.0}, r"^--min-ligament: must be finite, > 0"),
-        ({"min_ligament": float("inf")}, r"^--min-ligament: must be finite"),
-        ({"grip_tabs": -5.0}, r"^--grip-tabs: must be finite, > 0"),
-        ({"grip_tabs": float("nan")}, r"^--grip-tabs: must be finite"),
-        ({"grip_tab_width": 5.0}, r"^--grip-tab-width: only applies with --grip-tabs LENGTH$"),
-        ({"grip_hole": 2.0}, r"^--grip-hole: only applies with --grip-tabs LENGTH$"),
-        ({"grip_tabs": 10.0, "grip_hole": -1.0}, r"^--grip-hole: must be finite, > 0"),
-        ({"grip_tabs": 10.0, "grip_tab_width": 0.0}, r"^--grip-tab-width: must be finite, > 0"),
+        ({"bed_size": "axb"}, r"^bed_size: must be WIDTHxHEIGHT"),
+        ({"bed_size": "600x0"}, r"^bed_size: must be > 0, not 0$"),
+        ({"bed_size": "nanx400"}, r"^bed_size: must be finite, not nan$"),
+        ({"bed_size": "1e9x400"}, r"^bed_size: must be <= 10000, not 1e\+09$"),
+        ({"min_ligament": 0.0}, r"^min_ligament: must be > 0, not 0$"),
+        ({"min_ligament": float("inf")}, r"^min_ligament: must be finite, not inf$"),
+        ({"min_ligament": "0.5"}, r"^min_ligament: must be a number, not a string$"),
+        ({"grip_tabs": -5.0}, r"^grip_tabs: must be > 0, not -5$"),
+        ({"grip_tabs": float("nan")}, r"^grip_tabs: must be finite, not nan$"),
+        ({"grip_tab_width": 5.0}, r"^grip_tab_width: only applies with grip_tabs$"),
+        ({"grip_hole": 2.0}, r"^grip_hole: only applies with grip_tabs$"),
+        ({"grip_tabs": 10.0, "grip_hole": -1.0}, r"^grip_hole: must be >= 0, not -1$"),
+        ({"grip_tabs": 10.0, "grip_tab_width": 0.0}, r"^grip_tab_width: must be > 0, not 0$"),
+        ({"grip_tabs": 501.0}, r"^grip_tabs: must be <= 500, not 501$"),
         (
             {"grip_tabs": 4.0, "grip_hole": 5.0},
-            r"^--grip-hole: a 5 mm hole does not fit a 4 x 10 mm grip tab$",
+            r"^grip_hole: a 5 mm hole does not fit a 4 x 10 mm grip tab$",
         ),
     ],
 )
@@ -464,6 +464,7 @@ def test_fabrication_options_are_validated(kwargs, message):
 def test_fabrication_option_defaults():
     opts = fabrication_options()
     assert (opts.min_ligament, opts.bed_size, opts.grip_tabs) == (0.5, None, None)
+    assert fabrication_options(None) == opts  # None: not given
     opts = fabrication_options(grip_tabs=12.0, grip_hole=0.0, bed_size="300x200")
     assert opts.grip_tabs == GripTabs(12.0, 10.0, 0.0) and opts.bed_size == (300.0, 200.0)
 
@@ -492,7 +493,13 @@ REFUSALS = {
     "ligament": (VASE, ["--min-ligament", "2"], 3,
                  r"slit 0 at x = 3\.81 mm comes 1\.40 mm from the outline at \(2\.71, 12\.69\) mm"),
     "bed size text": (VASE, ["--bed-size", "big"], 2, r"--bed-size: must be WIDTHxHEIGHT"),
-    "hole without tabs": (VASE, ["--grip-hole", "2"], 2, r"--grip-hole: only applies with --grip-tabs"),
+    "bed size huge": (VASE, ["--bed-size", "1e9x400"], 2, r"--bed-size: must be <= 10000, not 1e\+09$"),
+    "zero ligament": (VASE, ["--min-ligament", "0"], 2, r"--min-ligament: must be > 0, not 0$"),
+    "tab without hole room": (VASE, ["--grip-tabs", "4", "--grip-hole", "5"], 2,
+                              r"--grip-hole: a 5 mm hole does not fit a 4 x 10 mm grip tab$"),
+    "hole without tabs": (VASE, ["--grip-hole", "2"], 2, r"--grip-hole: only applies with --grip-tabs LENGTH$"),
+    "width without tabs": (VASE, ["--grip-tab-width", "5"], 2,
+                           r"--grip-tab-width: only applies with --grip-tabs LENGTH$"),
     "nan tab": (VASE, ["--grip-tabs", "nan"], 2, r"--grip-tabs: must be finite"),
     "tab too wide": (VASE, ["--grip-tabs", "10", "--grip-tab-width", "60"], 3,
                      r"a grip tab 60 mm wide does not fit"),
@@ -508,22 +515,18 @@ SUCCESSES = {
 
 
 @pytest.fixture(scope="module")
-def cli_runs(kirigami_exe, tmp_path_factory):
-    """Every command-line case of this file, run side by side (interpreter start-up
-    dominates): id -> (exit code, stdout, stderr, output directory)."""
+def cli_runs(tmp_path_factory):
+    """Every command-line case of this file, run in-process:
+    id -> (exit code, stdout, stderr, output directory)."""
     root = tmp_path_factory.mktemp("cli")
     (root / "brittle.toml").write_text(BRITTLE)
     (root / "pdms.toml").write_text(PDMS_DROPLET)
     cases = {k: v[:2] for k, v in {**REFUSALS, **SUCCESSES}.items()}
-    procs = {}
+    runs = {}
     for k, (case, (target, options)) in enumerate(cases.items()):
         out_dir = root / f"out{k}"
-        args = [kirigami_exe, "design", str(root / target), "-o", str(out_dir), *options]
-        procs[case] = (subprocess.Popen(args, stdout=PIPE, stderr=PIPE, text=True), out_dir)
-    runs = {}
-    for case, (proc, out_dir) in procs.items():
-        out, err = proc.communicate(timeout=120)
-        runs[case] = (proc.returncode, out, err, out_dir)
+        done = run_cli("design", root / target, "-o", out_dir, *options)
+        runs[case] = (done.code, done.stdout, done.stderr, out_dir)
     return runs
 
 

@@ -16,14 +16,22 @@ from shapely.geometry import LineString
 
 from kirigami_cli.design.pipeline import make_design
 from kirigami_cli.design.verify import TargetShape, compare
-from kirigami_cli.errors import DesignError, InputError
+from kirigami_cli.errors import DesignError, InputError, KirigamiError
 from kirigami_cli.geometry.outline import upper_half
 from kirigami_cli.geometry.precursor import build_precursor
 from kirigami_cli.io.dxf_import import read_precursor_dxf
 from kirigami_cli.io.export.mesh import obj_string, ply_string, stl_string
 from kirigami_cli.io.export.prediction import prediction_png, profiles_csv
 from kirigami_cli.io.target_file import load_target
-from kirigami_cli.mechanics import boundary, elastica, forward, surface
+from kirigami_cli.mechanics import (
+    boundary,
+    buckling,
+    elastica,
+    equilibrium,
+    forward,
+    ribbon_energy,
+    surface,
+)
 
 SHEET = forward.PAPER_SHEET
 
@@ -115,7 +123,7 @@ def test_energy_model_refuses_strain_past_a_straight_boundary(circle):
 
 @pytest.fixture(scope="module")
 def biconcave_sequence(biconcave):
-    return forward.buckling_sequence(biconcave, 1.2, steps=24, **FIG1)
+    return buckling.buckling_sequence(biconcave, 1.2, steps=24, **FIG1)
 
 
 def test_biconcave_buckles_from_the_grips_inwards(biconcave_sequence):
@@ -182,10 +190,10 @@ def test_general_two_half_solver_matches_the_symmetric_one(circle):
     assert ref.symmetric
     general = dataclasses.replace(ref, symmetric=False)
     bb = SHEET["youngs_modulus"] * SHEET["thickness"] * circle.boundary_width**3 / 12.0
-    bd = np.asarray(elastica.bending_stiffness(3500.0, 0.38, 0.127, ref.widths))
+    bd = np.asarray(ribbon_energy.bending_stiffness(3500.0, 0.38, 0.127, ref.widths))
     results = []
     for r in (ref, general):
-        solver = boundary.EnergySolver(r, bb, bd)
+        solver = equilibrium.EnergySolver(r, bb, bd)
         cfg = None
         for eps in (0.1, 0.2):
             cfg = solver.solve(eps, None if cfg is None else cfg.theta)
@@ -424,10 +432,10 @@ def test_general_solver_with_end_edges_matches_the_symmetric_one(vase):
     ref = boundary.reference(vase.precursor, 48, True)
     general = dataclasses.replace(ref, symmetric=False)
     bb = SHEET["youngs_modulus"] * SHEET["thickness"] * vase.precursor.boundary_width**3 / 12.0
-    bd = np.asarray(elastica.bending_stiffness(3500.0, 0.38, 0.127, ref.widths))
+    bd = np.asarray(ribbon_energy.bending_stiffness(3500.0, 0.38, 0.127, ref.widths))
     chords = []
     for r in (ref, general):
-        solver = boundary.EnergySolver(r, bb, bd)
+        solver = equilibrium.EnergySolver(r, bb, bd)
         cfg = None
         for eps in (0.05, vase.mapping.eps_re):
             cfg = solver.solve(eps, None if cfg is None else cfg.state)
@@ -561,18 +569,21 @@ def test_unbuckled_ribbons_stand_upright():
         ({"end_edges": "clamped"}, "unknown end-edge model"),
     ],
 )
-def test_bad_arguments_are_input_errors(circle, kwargs, message):
+def test_bad_arguments_are_value_errors(circle, kwargs, message):
+    """The library's argument checks: a caller's bug (ValueError), not a user's input
+    error; the command line validates what the user gives before it gets here."""
     args = {"strain": 0.2, **SHEET, **kwargs}
     strain = args.pop("strain")
-    with pytest.raises(InputError, match=message):
+    with pytest.raises(ValueError, match=message) as info:
         forward.predict(circle, strain, **args)
+    assert not isinstance(info.value, KirigamiError)
 
 
 def test_basic_outlines():
     for kind in ("circle", "square", "biconcave"):
         outline = forward.basic_outline(kind, size=30.0)
         assert np.ptp(outline[:, 0]) == pytest.approx(30.0)
-    with pytest.raises(InputError, match="unknown basic precursor"):
+    with pytest.raises(ValueError, match="unknown basic precursor"):
         forward.basic_outline("hexagon")
 
 

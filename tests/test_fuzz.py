@@ -25,7 +25,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from conftest import DESIGNS, DOME
+from conftest import DESIGNS, DOME, run_cli
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 from shapely.geometry import Polygon
@@ -259,10 +259,31 @@ def _assert_clean_exit(code, stderr, out_dir):
     assert not out_dir.exists() or not any(out_dir.iterdir())
 
 
-# One example of six mutants, run side by side: each run starts a fresh interpreter,
-# which is what dominates the time.
+@settings(
+    max_examples=int(_EXPLORE) // 10 if _EXPLORE else 25,
+    derandomize=not _EXPLORE,
+    deadline=None,
+    suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large],
+    database=None,
+)
+@given(case=mutated_targets())
+def test_mutated_targets_through_the_command_in_process(case):
+    name, text = case
+    with tempfile.TemporaryDirectory(prefix="kirigami-cli-fuzz-") as d:
+        root = Path(d)
+        target = root / f"{name}.toml"
+        target.write_text(text, encoding="utf-8")
+        done = run_cli("design", target, "-o", root / "out", "-q", cwd=root)
+        _assert_clean_exit(done.code, done.stderr, root / "out")
+        if done.code == 0:
+            assert done.stdout == ""
+            assert all(line.startswith("kirigami: warning: ") for line in done.stderr.splitlines())
+
+
+# One example of three mutants through the installed command, run side by side: each
+# run starts a fresh interpreter, which is what dominates the time.
 @settings(max_examples=1, deadline=None, derandomize=True, database=None)
-@given(cases=st.lists(mutated_targets(), min_size=6, max_size=6))
+@given(cases=st.lists(mutated_targets(), min_size=3, max_size=3))
 def test_mutated_targets_through_the_command(kirigami_exe, cases):
     with tempfile.TemporaryDirectory(prefix="kirigami-cli-fuzz-") as d:
         root = Path(d)
@@ -361,16 +382,11 @@ def _command_cases(root: Path):
     ]  # fmt: skip
 
 
-def test_bad_input_through_the_command(kirigami_exe, tmp_path):
+def test_bad_input_through_the_command(tmp_path):
     cases = _command_cases(tmp_path)
-    jobs = [
-        (["design", *args, "-o", tmp_path / f"out{k}"], tmp_path)
-        for k, (_, args, *_) in enumerate(cases)
-    ]
-    results = _run_all(kirigami_exe, jobs)
-    for k, ((case, _, code, message), (got, out, err)) in enumerate(
-        zip(cases, results, strict=True)
-    ):
+    for k, (case, args, code, message) in enumerate(cases):
+        done = run_cli("design", *args, "-o", tmp_path / f"out{k}", cwd=tmp_path)
+        got, out, err = done.code, done.stdout, done.stderr
         assert got == code, f"{case}: exit {got}: {err}"
         lines = err.strip().splitlines()
         assert len(lines) == 1 and ERROR_LINE.match(lines[0]), f"{case}: {err}"

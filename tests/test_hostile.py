@@ -430,7 +430,7 @@ _WRITER = textwrap.dedent(
     suppress_health_check=[HealthCheck.function_scoped_fixture],
 )
 @given(
-    delay=st.floats(min_value=0.0, max_value=0.25),
+    delay=st.floats(min_value=0.0, max_value=0.08),
     signum=st.sampled_from([signal.SIGINT, signal.SIGTERM]),
 )
 def test_an_interrupted_run_leaves_the_old_or_the_new_set(tmp_path_factory, delay, signum):

@@ -290,3 +290,87 @@ def test_precursor_file_upper_half_is_mirrored(write_target):
     assert spec.outline[:, 1].min() == pytest.approx(-5.0) and spec.outline[
         :, 1
     ].max() == pytest.approx(5.0)
+
+
+# ------------------------------------------------------------------ the one validator
+
+
+@pytest.mark.parametrize(
+    "value, bounds, message",
+    [
+        ("1", {}, r"^f: must be a number, not a string$"),
+        (True, {}, r"^f: must be a number, not a boolean$"),
+        ([1.0], {}, r"^f: must be a number, not an array$"),
+        (float("nan"), {}, r"^f: must be finite, not nan$"),
+        (-float("inf"), {}, r"^f: must be finite, not -inf$"),
+        (2.5, {"integer": True}, r"^f: must be a whole number, not 2\.5$"),
+        (0, {}, r"^f: must be > 0, not 0$"),
+        (-1, {"positive": False, "lo": 0.0}, r"^f: must be >= 0, not -1$"),
+        (1e9, {"hi": 10.0}, r"^f: must be <= 10, not 1e\+09$"),
+    ],
+)
+def test_check_number_names_the_field_in_one_style(value, bounds, message):
+    from kirigami_cli.validation import check_number
+
+    with pytest.raises(InputError, match=message):
+        check_number(value, "f", **bounds)
+
+
+def test_check_number_returns_plain_numbers():
+    from kirigami_cli.validation import check_number, check_optional
+
+    assert (
+        check_number(np.float32(0.5), "f") == 0.5 and type(check_number(np.int64(2), "f")) is float
+    )
+    assert (
+        check_number(4.0, "f", integer=True) == 4
+        and type(check_number(4.0, "f", integer=True)) is int
+    )
+    assert check_optional(None, "f") is None and check_optional(2, "f", hi=3) == 2.0
+
+
+@pytest.mark.parametrize(
+    "value, bounds, message",
+    [
+        (4.0, {}, r"^n: must be an integer, not 4\.0$"),
+        ("4", {}, r"^n: must be an integer, not a string$"),
+        (True, {}, r"^n: must be an integer, not a boolean$"),
+        (1, {"lo": 2}, r"^n: must be >= 2, not 1$"),
+        (2000, {"hi": 1200}, r"^n: must be <= 1200, not 2000$"),
+        (15, {"even": True}, r"^n: must be even, not 15$"),
+    ],
+)
+def test_check_integer_takes_only_ints(value, bounds, message):
+    from kirigami_cli.validation import check_integer
+
+    with pytest.raises(InputError, match=message):
+        check_integer(value, "n", **bounds)
+    assert check_integer(np.int64(16), "n", lo=2, even=True) == 16
+
+
+def test_check_choice():
+    from kirigami_cli.validation import check_choice
+
+    assert check_choice("slot", "style", ("line", "slot")) == "slot"
+    with pytest.raises(InputError, match=r"^style: must be one of line, slot, not 'dotted'$"):
+        check_choice("dotted", "style", ("line", "slot"))
+
+
+def test_precursor_file_drops_slits_shorter_than_four_ribbon_widths(write_target):
+    """min_slit_length defaults to 4 ribbon widths for a [precursor] sheet too, as for a
+    target (docs/target-format.md)."""
+    from kirigami_cli.design.pipeline import make_precursor_design
+    from kirigami_cli.io.target_file import load_document
+
+    # a rhombus: the slits shorten towards its two tips
+    rhombus = PRECURSOR.replace(
+        "SEGMENTS", '[{ type = "polyline", points = [[0,0],[20,10],[40,0],[20,-10],[0,0]] }]'
+    )
+
+    def slits(text, name):
+        return make_precursor_design(load_document(write_target(text, name))).precursor.slits
+
+    default = slits(rhombus, "default.toml")
+    one_width = slits(rhombus.replace("[sheet]", "[sheet]\nmin_slit_length = 1.5"), "one.toml")
+    assert min(s.length for s in default) >= 4 * 1.5 > min(s.length for s in one_width)
+    assert {s.x for s in default} < {s.x for s in one_width}

@@ -7,13 +7,16 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
 from kirigami_cli.app.sources import Source, load_source
+from kirigami_cli.defaults import BOUNDARY_SAMPLES, MODEL
 from kirigami_cli.design.verify import Verification, compare
 from kirigami_cli.errors import InputError
 from kirigami_cli.mechanics import forward
+from kirigami_cli.mechanics.buckling import BucklingSequence, buckling_sequence
 
 
 @dataclass(frozen=True)
@@ -35,7 +38,7 @@ class PredictionRun:
     source: Source
     model: str
     predictions: tuple[forward.Prediction, ...] = field(repr=False)
-    buckling: forward.BucklingSequence | None = field(default=None, repr=False)
+    buckling: BucklingSequence | None = field(default=None, repr=False)
     check: Verification | None = field(default=None, repr=False)
 
     @property
@@ -184,11 +187,11 @@ def run_prediction(
     path,
     strains: list[float] | None,
     *,
-    model: str = "energy",
+    model: str = MODEL,
     material: str | None = None,
     thickness: float | None = None,
     sheet_overrides: dict | None = None,
-    boundary_samples: int = forward.DEFAULT_BOUNDARY_SAMPLES,
+    boundary_samples: int = BOUNDARY_SAMPLES,
     buckling: bool = False,
     dxf_units: str | None = None,
 ) -> PredictionRun:
@@ -214,7 +217,7 @@ def run_prediction(
         if src.design_strain is None:
             raise InputError("a DXF has no design strain: give one", field="--strain")
         strains = [src.design_strain]
-    kwargs = {
+    kwargs: dict[str, Any] = {
         "model": model,
         "youngs_modulus": src.material.youngs_modulus,
         "poisson": src.material.poisson,
@@ -224,12 +227,11 @@ def run_prediction(
     order = np.argsort(strains, kind="stable")
     # Continuation runs upward in strain; results are returned in the order asked.
     swept = forward.sweep(src.precursor, [strains[i] for i in order], **kwargs)
-    preds = [None] * len(strains)
-    for k, i in enumerate(order):
-        preds[i] = swept[k]
+    asked = {int(i): swept[k] for k, i in enumerate(order)}
+    preds = [asked[i] for i in range(len(strains))]
     seq = None
     if buckling:
-        seq = forward.buckling_sequence(src.precursor, max(max(strains), 1e-3), **kwargs)
+        seq = buckling_sequence(src.precursor, max(max(strains), 1e-3), **kwargs)
     # A target describes the sheet at its design strain only: compare there.
     at_design = src.design_strain is not None and preds[-1].strain == src.design_strain
     check = compare(src.target, preds[-1]) if src.target is not None and at_design else None

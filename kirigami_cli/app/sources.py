@@ -25,6 +25,7 @@ from kirigami_cli.io.inputs import (
     read_text,
 )
 from kirigami_cli.mechanics.materials import PRESETS, Material
+from kirigami_cli.validation import check_number
 
 if TYPE_CHECKING:
     from kirigami_cli.io.dxf_entities import DxfUnits
@@ -113,6 +114,7 @@ def load_source(
             return Source(doc.name, flat.precursor, doc.sheet.material, doc.sheet.thickness)
         design = make_design(doc, Options(verify=False))
         mp = design.mapping
+        assert mp is not None  # a target's design has its mapping
         return Source(
             name=design.target.name,
             precursor=design.precursor,
@@ -151,7 +153,6 @@ def load_source(
 
 def _from_report(path: Path, overrides: dict, material, thickness) -> Source:
     from kirigami_cli.io.dxf_import import read_precursor_dxf
-    from kirigami_cli.io.target_file import check_number
 
     text = read_text(path, what="design report", limit=MAX_REPORT_BYTES)
     try:
@@ -182,11 +183,17 @@ def _from_report(path: Path, overrides: dict, material, thickness) -> Source:
         raise InputError(f"{path.name} is not a kirigami design report (missing {exc})") from None
     # The report names the output files of predict: validate it like a target's name.
     name = check_name(report.get("name", path.stem), field="name", source=path.name)
-    values = {"eps_re": eps, **{f"sheet.{k}": v for k, v in widths.items()}}
+    values: dict[str, float | None] = {
+        "eps_re": eps,
+        **{f"sheet.{k}": v for k, v in widths.items()},
+    }
     values["sheet.thickness_mm"] = mat.default_thickness
     values["sheet.youngs_modulus_mpa"] = mat.youngs_modulus
     for key, value in values.items():
         check_number(value, f"{path.name}: {key}", positive=key != "sheet.cut_width", lo=0.0)
+    nu = check_number(mat.poisson, f"{path.name}: sheet.poisson", positive=False, lo=-0.999)
+    if nu >= 0.5:  # as a target's material: the forward model needs nu < 0.5
+        raise InputError(f"must be < 0.5, not {nu:g}", field=f"{path.name}: sheet.poisson")
     if material is not None:
         mat = _material(material, mat, "--material")
     widths.update({k: v for k, v in overrides.items() if v is not None})
@@ -195,13 +202,9 @@ def _from_report(path: Path, overrides: dict, material, thickness) -> Source:
         raise InputError(f"the report's cut file {dxf.name} is missing beside it")
     _check_listed(report, path, dxf)
     precursor = read_precursor_dxf(dxf, **widths)
-    return Source(
-        name,
-        precursor,
-        mat,
-        thickness or mat.default_thickness,
-        design_strain=eps,
-    )
+    sheet_thickness = thickness or mat.default_thickness
+    assert sheet_thickness is not None  # the report's material, or a preset: both have one
+    return Source(name, precursor, mat, sheet_thickness, design_strain=eps)
 
 
 def _check_listed(report: dict, path: Path, dxf: Path) -> None:

@@ -29,20 +29,19 @@ The checks, in the order they are made
 2. Every inner cut lies inside the sheet, with a ligament of at least
    ``min_ligament`` to the edge; every slit's centre line stays at least the
    boundary-ribbon width inside the outline (the slits' designed end
-   clearance, kept within :data:`FAB_TOL`).
+   clearance, kept within :data:`~kirigami_cli.tolerances.FAB_TOL`).
 3. No two inner cuts (slits and grip holes, within and across operations) are
    the same path, overlap, or come closer than ``min_ligament``.
 4. The sheet minus all holes is one piece.
 5. The reference square, a separate piece, keeps ``min_ligament`` clear of the
    sheet.
-6. The layout's extent is at most :data:`~kirigami_cli.io.target_file.MAX_SIZE` along
+6. The layout's extent is at most :data:`~kirigami_cli.limits.MAX_SIZE` along
    either axis and, with ``bed_size``, fits the laser bed, turned by 90 degrees
    if need be (which gives a warning, not a refusal).
 """
 
 from __future__ import annotations
 
-import math
 import re
 from dataclasses import dataclass
 
@@ -50,39 +49,20 @@ import numpy as np
 import shapely
 from shapely.geometry import LineString, Polygon, box
 
+from kirigami_cli.defaults import GRIP_HOLE_DIAMETER, GRIP_TAB_WIDTH, MIN_LIGAMENT
 from kirigami_cli.errors import DesignError, InputError
 from kirigami_cli.geometry.layout import (
     CUT_INNER,
     CUT_OUTER,
-    GRIP_HOLE_DIAMETER,
     GRIP_HOLES,
-    GRIP_TAB_WIDTH,
-    KERF_MITRE_LIMIT,
     REFERENCE,
     CutLayout,
     CutPath,
     GripTabs,
 )
-from kirigami_cli.limits import MAX_SIZE
-
-#: Default smallest ligament (mm). 0.5 mm is two thirds of the narrowest ribbons
-#: the paper cut (0.75 mm, in 0.127 mm PET) and four thicknesses of that film:
-#: narrower strips are fragile to handle, and a laser's melted edge takes a
-#: noticeable share of them.
-DEFAULT_MIN_LIGAMENT = 0.5
-
-#: Geometric slack of the checks (mm): output coordinates are rounded to 1e-6 mm
-#: and kerf offsets are polygonal, so exact equalities come out a hair short;
-#: 1 micrometre is far below any laser's resolution.
-FAB_TOL = 1e-3
-
-#: Largest accepted bed side, ligament and grip-tab size (mm): beyond is a typo.
-MAX_BED = 10_000.0
-MAX_LIGAMENT = 50.0
-MAX_TAB = 500.0
-
-#: Grip-tab material added beside a tapering end is reported above this area (mm^2).
-_ADDED_AREA_TOL = 1e-2
+from kirigami_cli.limits import MAX_BED, MAX_LIGAMENT, MAX_SIZE, MAX_TAB
+from kirigami_cli.tolerances import ADDED_AREA_TOL, FAB_TOL, KERF_MITRE_LIMIT
+from kirigami_cli.validation import check_number
 
 _POINT = re.compile(r"\[\s*([-+0-9.eE]+)[\s,]+([-+0-9.eE]+)")
 
@@ -116,15 +96,6 @@ def _xy(point) -> str:
     return f"({point[0]:.2f}, {point[1]:.2f}) mm"
 
 
-def _check_limit(value: object, name: str, hi: float) -> float:
-    if isinstance(value, bool) or not isinstance(value, int | float | np.integer | np.floating):
-        raise InputError(f"must be a number, got {value!r}", field=name)
-    v = float(value)
-    if not math.isfinite(v) or not 0.0 < v <= hi:
-        raise InputError(f"must be finite, > 0 and <= {hi:g} mm, not {value!r}", field=name)
-    return v
-
-
 def parse_bed_size(text: str) -> tuple[float, float]:
     """Read a laser bed size ``"WIDTHxHEIGHT"`` in mm (``"600x400"``).
 
@@ -141,8 +112,8 @@ def parse_bed_size(text: str) -> tuple[float, float]:
     Raises
     ------
     InputError
-        Field ``--bed-size``, if the text is not of that form or a side is not
-        finite, positive and at most :data:`MAX_BED`.
+        Field ``bed_size``, if the text is not of that form or a side is not
+        finite, positive and at most :data:`~kirigami_cli.limits.MAX_BED`.
     """
     parts = re.split(r"\s*[xX*\u00d7]\s*", str(text).strip())
     try:
@@ -151,9 +122,9 @@ def parse_bed_size(text: str) -> tuple[float, float]:
         w, h = (float(p) for p in parts)
     except ValueError:
         raise InputError(
-            f"must be WIDTHxHEIGHT in mm, e.g. 600x400, not {text!r}", field="--bed-size"
+            f"must be WIDTHxHEIGHT in mm, e.g. 600x400, not {text!r}", field="bed_size"
         ) from None
-    return _check_limit(w, "--bed-size", MAX_BED), _check_limit(h, "--bed-size", MAX_BED)
+    return check_number(w, "bed_size", hi=MAX_BED), check_number(h, "bed_size", hi=MAX_BED)
 
 
 def check_bed_size(
@@ -193,7 +164,7 @@ def check_bed_size(
 
 @dataclass(frozen=True)
 class FabricationOptions:
-    """Validated fabrication options of the ``design`` command.
+    """Validated fabrication options of a design (see :func:`fabrication_options`).
 
     Attributes
     ----------
@@ -204,56 +175,59 @@ class FabricationOptions:
     grip_tabs : GripTabs or None
     """
 
-    min_ligament: float = DEFAULT_MIN_LIGAMENT
+    min_ligament: float = MIN_LIGAMENT
     bed_size: tuple[float, float] | None = None
     grip_tabs: GripTabs | None = None
 
 
 def fabrication_options(
-    min_ligament: float | None = None,
+    min_ligament: float | None = MIN_LIGAMENT,
     bed_size: str | None = None,
     grip_tabs: float | None = None,
     grip_tab_width: float | None = None,
     grip_hole: float | None = None,
 ) -> FabricationOptions:
-    """Validate the command-line fabrication options; None means not given.
+    """Validate the fabrication options of a design; None means not given.
 
     Parameters
     ----------
     min_ligament : float, optional
-        ``--min-ligament`` (mm); default :data:`DEFAULT_MIN_LIGAMENT`.
+        Narrowest material between two cuts, or a cut and the edge (mm); None:
+        :data:`~kirigami_cli.defaults.MIN_LIGAMENT`.
     bed_size : str, optional
-        ``--bed-size``, ``"WIDTHxHEIGHT"`` in mm.
+        The laser bed, ``"WIDTHxHEIGHT"`` in mm.
     grip_tabs : float, optional
-        ``--grip-tabs``: tab length beyond each X-extreme (mm); no tabs if None.
+        Tab length beyond each X-extreme (mm); no tabs if None.
     grip_tab_width, grip_hole : float, optional
-        ``--grip-tab-width`` and ``--grip-hole`` (mm; a 0 hole is none); only with
+        Tab width and pin-hole diameter (mm; a 0 hole is none); only with
         ``grip_tabs``. Defaults: those of :class:`~kirigami_cli.geometry.layout.GripTabs`.
 
     Raises
     ------
     InputError
-        Naming the option, on the first value out of range.
+        Naming the parameter, on the first value out of range (the command line
+        names its option).
     """
-    lig = DEFAULT_MIN_LIGAMENT
+    if grip_tabs is None:
+        for name, value in (("grip_tab_width", grip_tab_width), ("grip_hole", grip_hole)):
+            if value is not None:
+                raise InputError("only applies with grip_tabs", field=name)
+    lig = MIN_LIGAMENT
     if min_ligament is not None:
-        lig = _check_limit(min_ligament, "--min-ligament", MAX_LIGAMENT)
+        lig = check_number(min_ligament, "min_ligament", hi=MAX_LIGAMENT)
     bed = parse_bed_size(bed_size) if bed_size is not None else None
     if grip_tabs is None:
-        for name, value in (("--grip-tab-width", grip_tab_width), ("--grip-hole", grip_hole)):
-            if value is not None:
-                raise InputError("only applies with --grip-tabs LENGTH", field=name)
         return FabricationOptions(lig, bed, None)
-    length = _check_limit(grip_tabs, "--grip-tabs", MAX_TAB)
+    length = check_number(grip_tabs, "grip_tabs", hi=MAX_TAB)
     width = GRIP_TAB_WIDTH
     if grip_tab_width is not None:
-        width = _check_limit(grip_tab_width, "--grip-tab-width", MAX_TAB)
+        width = check_number(grip_tab_width, "grip_tab_width", hi=MAX_TAB)
     hole = GRIP_HOLE_DIAMETER
     if grip_hole is not None:
-        hole = 0.0 if grip_hole == 0 else _check_limit(grip_hole, "--grip-hole", MAX_TAB)
+        hole = check_number(grip_hole, "grip_hole", positive=False, lo=0.0, hi=MAX_TAB)
     if hole >= min(length, width):
         raise InputError(
-            f"a {hole:g} mm hole does not fit a {length:g} x {width:g} mm grip tab", "--grip-hole"
+            f"a {hole:g} mm hole does not fit a {length:g} x {width:g} mm grip tab", "grip_hole"
         )
     return FabricationOptions(lig, bed, GripTabs(length, width, hole))
 
@@ -473,7 +447,7 @@ def _tab_warnings(precursor, sheet: Polygon) -> list[str]:
     added = sheet.difference(designed.buffer(FAB_TOL)).intersection(strip)
     warnings = []
     for part in getattr(added, "geoms", [added]):
-        if part.is_empty or part.area <= _ADDED_AREA_TOL:
+        if part.is_empty or part.area <= ADDED_AREA_TOL:
             continue
         px0, _, px1, _ = part.bounds
         left = abs(px0 - x0) < abs(px1 - x1)
@@ -497,7 +471,7 @@ def check_layout(
     precursor,
     layout: CutLayout,
     *,
-    min_ligament: float = DEFAULT_MIN_LIGAMENT,
+    min_ligament: float = MIN_LIGAMENT,
     kerf: float = 0.0,
     bed_size: tuple[float, float] | None = None,
 ) -> list[str]:
@@ -531,12 +505,8 @@ def check_layout(
     DesignError
         On the first failed check; the message names the cut and the place.
     """
-    min_ligament = _check_limit(min_ligament, "min_ligament", MAX_LIGAMENT)
-    if isinstance(kerf, bool) or not isinstance(kerf, int | float | np.integer | np.floating):
-        raise InputError(f"must be a number, got {kerf!r}", field="kerf")
-    kerf = float(kerf)
-    if not math.isfinite(kerf) or kerf < 0.0:
-        raise InputError(f"must be finite and >= 0 mm, got {kerf!r}", field="kerf")
+    min_ligament = check_number(min_ligament, "min_ligament", hi=MAX_LIGAMENT)
+    kerf = check_number(kerf, "kerf", positive=False, lo=0.0)
 
     outline = _outline_path(layout)
     _check_path(outline, "the outline")
@@ -560,7 +530,8 @@ def check_layout(
     return warnings
 
 
-def grip_report(precursor, eps_re: float, tabs: GripTabs) -> dict:
+@dataclass(frozen=True)
+class GripDistances:
     """Grip-to-grip distances of a sheet with grip tabs, flat and at ``eps_re``.
 
     ``eps_re`` is the strain between the tab roots, the X-extremes of the designed
@@ -569,53 +540,81 @@ def grip_report(precursor, eps_re: float, tabs: GripTabs) -> dict:
     and the distance between the grips grows by ``eps_re`` times the root-to-root
     distance only.
 
+    Attributes
+    ----------
+    tabs : GripTabs
+    roots, tab_ends : tuple of float
+        (flat, stretched) distance between the tab roots and between the tab ends (mm).
+    hole_centres : tuple of float or None
+        (flat, stretched) distance between the pin holes (mm); None without holes.
+    strain_between_grips : float
+        The strain between the holes (or, without holes, the tab ends).
+    """
+
+    tabs: GripTabs
+    roots: tuple[float, float]
+    tab_ends: tuple[float, float]
+    hole_centres: tuple[float, float] | None
+    strain_between_grips: float
+
+    def as_dict(self) -> dict:
+        """JSON-ready, lengths in mm, distances as ``{"flat", "stretched"}``."""
+
+        def span(pair: tuple[float, float]) -> dict:
+            return {"flat": pair[0], "stretched": pair[1]}
+
+        out = {
+            "length_mm": self.tabs.length,
+            "width_mm": self.tabs.width,
+            "hole_diameter_mm": self.tabs.hole_diameter,
+            "eps_re_between": "tab roots (the X-extremes of the designed outline)",
+            "roots_mm": span(self.roots),
+            "tab_ends_mm": span(self.tab_ends),
+        }
+        if self.hole_centres is not None:
+            out["hole_centres_mm"] = span(self.hole_centres)
+        out["strain_between_grips"] = self.strain_between_grips
+        return out
+
+    def summary(self) -> str:
+        """One line of a design's summary."""
+        holes = self.hole_centres is not None
+        grips = self.hole_centres if self.hole_centres is not None else self.tab_ends
+        what = "hole to hole" if holes else "tab end to tab end"
+        hole = f", {self.tabs.hole_diameter:g} mm holes" if holes else ""
+        return (
+            f"  grip tabs {self.tabs.length:g} x {self.tabs.width:g} mm{hole}: {what} "
+            f"{grips[0]:.2f} -> {grips[1]:.2f} mm "
+            f"(strain {self.strain_between_grips:.4f}); eps_re is the strain between the "
+            f"tab roots, {self.roots[0]:.2f} -> {self.roots[1]:.2f} mm"
+        )
+
+
+def grip_distances(precursor, eps_re: float, tabs: GripTabs) -> GripDistances:
+    """Grip-to-grip distances of ``precursor`` with ``tabs``, flat and at ``eps_re``.
+
     Parameters
     ----------
     precursor : kirigami_cli.geometry.precursor.Precursor
     eps_re : float
         Required strain between the tab roots.
     tabs : GripTabs
-
-    Returns
-    -------
-    dict
-        JSON-ready, lengths in mm: tab size and hole, the root-to-root, hole-to-hole
-        (if there are holes) and end-to-end distances ``{"flat", "stretched"}``,
-        and the strain between the holes (or tab ends).
     """
     x0, _, x1, _ = precursor.bounds
     roots = x1 - x0
     grow = eps_re * roots
 
-    def span(extra: float) -> dict:
-        return {"flat": roots + extra, "stretched": roots + grow + extra}
+    def span(extra: float) -> tuple[float, float]:
+        return roots + extra, roots + grow + extra
 
-    out = {
-        "length_mm": tabs.length,
-        "width_mm": tabs.width,
-        "hole_diameter_mm": tabs.hole_diameter,
-        "eps_re_between": "tab roots (the X-extremes of the designed outline)",
-        "roots_mm": span(0.0),
-        "tab_ends_mm": span(2.0 * tabs.length),
-    }
     grips = 2.0 * tabs.length
+    holes = None
     if tabs.hole_diameter > 0.0:
         grips = tabs.length
-        out["hole_centres_mm"] = span(grips)
-    out["strain_between_grips"] = grow / (roots + grips)
-    return out
+        holes = span(grips)
+    return GripDistances(tabs, span(0.0), span(2.0 * tabs.length), holes, grow / (roots + grips))
 
 
-def grip_summary(report: dict) -> str:
-    """One summary line for :func:`grip_report`'s result."""
-    holes = "hole_centres_mm" in report
-    grips = report["hole_centres_mm"] if holes else report["tab_ends_mm"]
-    roots = report["roots_mm"]
-    what = "hole to hole" if holes else "tab end to tab end"
-    hole = f", {report['hole_diameter_mm']:g} mm holes" if holes else ""
-    return (
-        f"  grip tabs {report['length_mm']:g} x {report['width_mm']:g} mm{hole}: {what} "
-        f"{grips['flat']:.2f} -> {grips['stretched']:.2f} mm "
-        f"(strain {report['strain_between_grips']:.4f}); eps_re is the strain between the "
-        f"tab roots, {roots['flat']:.2f} -> {roots['stretched']:.2f} mm"
-    )
+def grip_report(precursor, eps_re: float, tabs: GripTabs) -> dict:
+    """:func:`grip_distances` as a JSON-ready dict (see :meth:`GripDistances.as_dict`)."""
+    return grip_distances(precursor, eps_re, tabs).as_dict()

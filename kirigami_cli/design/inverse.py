@@ -24,6 +24,7 @@ from kirigami_cli.errors import DesignError
 from kirigami_cli.geometry.curves import polyline_length
 from kirigami_cli.geometry.outline import close_upper_half
 from kirigami_cli.mechanics import elastica
+from kirigami_cli.mechanics.geodesic_fit import GeodesicFit, fit_geodesic
 from kirigami_cli.tolerances import ROOT_RTOL
 
 #: Smallest ribbon chord / length the design accepts: below it the ribbon's ends
@@ -53,7 +54,7 @@ class Mapping:
         Elastica parameter (k^2) shared by every ribbon.
     apex_to_chord : float
         h/c of the ribbons' cross-section.
-    geodesic_fit : elastica.GeodesicFit or None
+    geodesic_fit : GeodesicFit or None
         Fit of the representative geodesic, when it was given as a curve.
     boundary : ndarray, shape (n, 2)
         Target boundary Gamma, closed outline in X-Y, first point not repeated (mm).
@@ -71,14 +72,14 @@ class Mapping:
     eps_re: float
     m: float
     apex_to_chord: float
-    geodesic_fit: elastica.GeodesicFit | None
+    geodesic_fit: GeodesicFit | None
     boundary: np.ndarray = field(repr=False)
     backbone: np.ndarray = field(repr=False)
     outline: np.ndarray = field(repr=False)
     boundary_derived: bool = False
 
 
-def geodesic_shape(target: Target) -> tuple[float, float, elastica.GeodesicFit | None]:
+def geodesic_shape(target: Target) -> tuple[float, float, GeodesicFit | None]:
     """Elastica parameter of the ribbons' cross-section.
 
     Returns
@@ -92,7 +93,7 @@ def geodesic_shape(target: Target) -> tuple[float, float, elastica.GeodesicFit |
         m, q, fit = float(elastica.m_from_apex_to_chord(target.apex_to_chord)), None, None
         q = float(target.apex_to_chord)
     else:
-        fit = elastica.fit_geodesic(target.geodesic)
+        fit = fit_geodesic(target.geodesic)
         m, q = float(fit.m), float(fit.apex_to_chord)
         if fit.residual_max > MAX_FIT_RESIDUAL * fit.chord:
             raise DesignError(

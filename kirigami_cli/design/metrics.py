@@ -1,4 +1,6 @@
-"""Shape error between a predicted popped-up sheet and its target (docs/forward-model.md, section 4).
+"""Shape error between a predicted popped-up sheet and its target.
+
+The measures are described in docs/forward-model.md, section 4.
 
 All inputs are point arrays in mm, in the target's frame (X stretch axis, Z up);
 no forward-model or file-format types are imported here.

@@ -6,15 +6,28 @@ Pure numerics and geometry: no click, no file formats (see :mod:`kirigami_cli.io
 from __future__ import annotations
 
 from dataclasses import dataclass, field, replace
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from kirigami_cli import __version__
+from kirigami_cli.defaults import (
+    BOUNDARY_SAMPLES,
+    MAX_ERROR,
+    METHOD,
+    METHODS,
+    MIN_SLIT_LENGTH_WIDTHS,
+    TOLERANCE,
+)
 from kirigami_cli.design.inverse import Mapping, affine_mapping, local_mapping
-from kirigami_cli.design.target import Target
-from kirigami_cli.errors import DesignError, InputError
+from kirigami_cli.design.target import PrecursorSpec, Sheet, Target
+from kirigami_cli.errors import ConvergenceError, DesignError, InputError, MethodRefused
 from kirigami_cli.geometry.precursor import Precursor, build_precursor, inner_region
 from kirigami_cli.mechanics import elastica
+from kirigami_cli.tolerances import MIN_GRIP_TRAVEL
+
+if TYPE_CHECKING:
+    from kirigami_cli.design.verify import Verification
 
 
 @dataclass(frozen=True)
@@ -23,8 +36,10 @@ class Design:
 
     Attributes
     ----------
-    target : Target
-    mapping : Mapping
+    target : Target or PrecursorSpec
+        What was designed: a target, or a flat sheet given directly.
+    mapping : Mapping or None
+        The inverse map (None for a flat sheet given directly).
     precursor : Precursor
     report : dict
         JSON-ready summary (see :func:`design_report`).
@@ -34,15 +49,79 @@ class Design:
         The forward model's prediction at eps_re against the target.
     notes : tuple of str
         What the method did (e.g. which method ``auto`` picked, and why).
+    bending : PeakBending or None
+        The ribbons' peak bending strain at eps_re (None for a flat sheet given
+        directly, which has no eps_re).
     """
 
-    target: Target
-    mapping: Mapping
+    target: Target | PrecursorSpec
+    mapping: Mapping | None
     precursor: Precursor = field(repr=False)
     report: dict = field(repr=False)
     warnings: tuple[str, ...] = ()
-    verification: object = field(default=None, repr=False)
+    verification: Verification | None = field(default=None, repr=False)
     notes: tuple[str, ...] = ()
+    bending: PeakBending | None = None
+
+    @property
+    def name(self) -> str:
+        """The stem of the output files."""
+        return self.target.name
+
+    @property
+    def grip_distance(self) -> tuple[float, float]:
+        """Grip-to-grip distance (mm): (flat, stretched to eps_re)."""
+        if self.mapping is None:
+            raise ValueError("a flat sheet given directly has no eps_re")
+        return grip_distance(self.precursor, self.mapping.eps_re)
+
+
+@dataclass(frozen=True)
+class PeakBending:
+    """The largest bending strain of the ribbons at eps_re.
+
+    Attributes
+    ----------
+    strain : float
+        Peak bending strain ``t * kappa_max / 2`` (dimensionless).
+    ribbon : int
+        Index of the ribbon that carries it.
+    x : float
+        That ribbon's X (mm).
+    source : str
+        How it was found: from the verified prediction's own per-ribbon m, or
+        estimated with the mapping's shared m.
+    """
+
+    strain: float
+    ribbon: int
+    x: float
+    source: str
+
+
+def grip_distance(precursor: Precursor, eps_re: float) -> tuple[float, float]:
+    """Distance between the grips, the outline's X-extremes (mm): flat and at ``eps_re``."""
+    x0 = float(precursor.outline[:, 0].min())
+    x1 = float(precursor.outline[:, 0].max())
+    return x1 - x0, (x1 - x0) * (1 + eps_re)
+
+
+def ribbon_width(sheet: Sheet, outline: np.ndarray) -> float:
+    """The sheet's ribbon width (mm), or the one that lays its ``ribbon_count``
+    ribbons across ``outline`` (see :func:`ribbon_width_for_count`)."""
+    if sheet.ribbon_width is not None:
+        return sheet.ribbon_width
+    if sheet.ribbon_count is None:
+        raise InputError("is required (or give ribbon_count)", field="sheet.ribbon_width")
+    return ribbon_width_for_count(
+        outline, sheet.ribbon_count, sheet.cut_width, sheet.boundary_width
+    )
+
+
+def min_slit_length(sheet: Sheet, ribbon_width: float) -> float:
+    """The sheet's ``min_slit_length``, by default
+    :data:`~kirigami_cli.defaults.MIN_SLIT_LENGTH_WIDTHS` ribbon widths (mm)."""
+    return sheet.min_slit_length or MIN_SLIT_LENGTH_WIDTHS * ribbon_width
 
 
 def ribbon_width_for_count(
@@ -67,21 +146,6 @@ def ribbon_width_for_count(
     return width
 
 
-METHODS = ("affine", "local", "optimize", "auto")
-
-#: Default shape tolerance of ``auto``: max backbone deviation, % of target length.
-DEFAULT_TOLERANCE = 3.0
-
-#: A verified design whose prediction misses the target backbone by more than this
-#: (% of target length) is refused: the file would not make the shape.
-DEFAULT_MAX_ERROR = 20.0
-
-#: Grip travel (mm) below which a stretch cannot be applied with control: a
-#: nearly flat target needs almost no strain, and a few hundredths of a millimetre
-#: of slack in the grips would decide the shape.
-MIN_GRIP_TRAVEL = 0.2
-
-
 @dataclass(frozen=True)
 class Options:
     """How to design: inverse method, verification, and the forward model's resolution.
@@ -103,11 +167,11 @@ class Options:
         (% of target length).
     """
 
-    method: str = "affine"
+    method: str = METHOD
     verify: bool = True
-    tolerance: float = DEFAULT_TOLERANCE
-    boundary_samples: int = 128
-    max_error: float = DEFAULT_MAX_ERROR
+    tolerance: float = TOLERANCE
+    boundary_samples: int = BOUNDARY_SAMPLES
+    max_error: float = MAX_ERROR
 
 
 def make_design(target: Target, options: Options | None = None) -> Design:
@@ -120,7 +184,7 @@ def make_design(target: Target, options: Options | None = None) -> Design:
     """
     opts = options or Options()
     if opts.method not in METHODS:
-        raise InputError(f"unknown method '{opts.method}' (use {', '.join(METHODS)})", "--method")
+        raise InputError(f"unknown method '{opts.method}' (use {', '.join(METHODS)})", "method")
     if opts.method == "auto":
         return _auto(target, opts)
     mapping, precursor, check, notes = _run_method(target, opts.method, opts)
@@ -155,12 +219,8 @@ def _check_strain(mapping: Mapping) -> None:
 
 def _builder(target: Target, outline_for_width: np.ndarray):
     sheet = target.sheet
-    width = sheet.ribbon_width
-    if width is None:
-        width = ribbon_width_for_count(
-            outline_for_width, sheet.ribbon_count, sheet.cut_width, sheet.boundary_width
-        )
-    min_len = sheet.min_slit_length if sheet.min_slit_length else 4.0 * width
+    width = ribbon_width(sheet, outline_for_width)
+    min_len = min_slit_length(sheet, width)
 
     def build(outline: np.ndarray, slit_x: np.ndarray | None = None) -> Precursor:
         return build_precursor(
@@ -175,7 +235,7 @@ def _builder(target: Target, outline_for_width: np.ndarray):
     return build
 
 
-def _material_kwargs(target: Target) -> dict:
+def _material_kwargs(target: Target | PrecursorSpec) -> dict:
     sheet = target.sheet
     return {
         "youngs_modulus": sheet.material.youngs_modulus,
@@ -184,7 +244,7 @@ def _material_kwargs(target: Target) -> dict:
     }
 
 
-def verify_design(design: Design, boundary_samples: int = 128):
+def verify_design(design: Design, boundary_samples: int = BOUNDARY_SAMPLES):
     """Predict a finished design afresh at its eps_re and compare it with its target.
 
     Returns
@@ -195,6 +255,8 @@ def verify_design(design: Design, boundary_samples: int = 128):
     from kirigami_cli.geometry.outline import upper_half
 
     mp = design.mapping
+    if mp is None:
+        raise ValueError("a flat sheet given directly has no target to verify against")
     return verify(
         TargetShape(mp.backbone, upper_half(mp.boundary), mp.m),
         design.precursor,
@@ -205,9 +267,17 @@ def verify_design(design: Design, boundary_samples: int = 128):
 
 
 def _run_method(target: Target, method: str, opts: Options):
-    """One inverse method: (mapping, precursor, verification or None, notes)."""
-    mapping = local_mapping(target) if method == "local" else affine_mapping(target)
-    _check_strain(mapping)
+    """One inverse method: (mapping, precursor, verification or None, notes).
+
+    Raises :class:`MethodRefused` if the method's mapping does not exist for the
+    target (or needs too little strain); other failures (fabrication, the forward
+    model) are raised as they come.
+    """
+    try:
+        mapping = local_mapping(target) if method == "local" else affine_mapping(target)
+        _check_strain(mapping)
+    except DesignError as exc:
+        raise MethodRefused(exc.message, exc.field) from exc
     build = _builder(target, mapping.outline)
     notes: list[str] = []
     if not opts.verify and method != "optimize":
@@ -258,7 +328,9 @@ def _auto(target: Target, opts: Options) -> Design:
             mapping, precursor, check, notes = _run_method(
                 target, method, replace(opts, verify=True)
             )
-        except DesignError as exc:
+        except (MethodRefused, ConvergenceError) as exc:
+            # the method cannot handle the target, or its verification did not
+            # converge: try the next one (any other failure is final)
             tried.append({"method": method, "refused": str(exc)})
             continue
         score = check.error.score
@@ -284,7 +356,8 @@ def _auto(target: Target, opts: Options) -> Design:
 
 
 def _finish(target, mapping, precursor, check, notes, tried=None, warn=False) -> Design:
-    report, warnings = design_report(target, mapping, precursor, check)
+    bending = peak_bending(target, mapping, precursor, check)
+    report, warnings = design_report(target, mapping, precursor, check, bending=bending)
     report["verification"] = None if check is None else check.as_dict()
     report["notes"] = list(notes)
     if tried is not None:
@@ -292,10 +365,10 @@ def _finish(target, mapping, precursor, check, notes, tried=None, warn=False) ->
     if warn:
         warnings.append(notes[-1])
         report["warnings"] = list(warnings)
-    return Design(target, mapping, precursor, report, tuple(warnings), check, tuple(notes))
+    return Design(target, mapping, precursor, report, tuple(warnings), check, tuple(notes), bending)
 
 
-def make_precursor_design(spec) -> Design:
+def make_precursor_design(spec: PrecursorSpec) -> Design:
     """Lay out a flat sheet given directly (a ``[precursor]`` file): no target, no eps_re.
 
     Parameters
@@ -303,17 +376,13 @@ def make_precursor_design(spec) -> Design:
     spec : PrecursorSpec
     """
     sheet = spec.sheet
-    width = sheet.ribbon_width
-    if width is None:
-        width = ribbon_width_for_count(
-            spec.outline, sheet.ribbon_count, sheet.cut_width, sheet.boundary_width
-        )
+    width = ribbon_width(sheet, spec.outline)
     precursor = build_precursor(
         spec.outline,
         ribbon_width=width,
         cut_width=sheet.cut_width,
         boundary_width=sheet.boundary_width,
-        min_slit_length=sheet.min_slit_length or width,
+        min_slit_length=min_slit_length(sheet, width),
     )
     report = {
         "kirigami_cli_version": __version__,
@@ -351,52 +420,78 @@ def layout_report(precursor: Precursor, sheet) -> dict:
     }
 
 
-def design_report(
-    target: Target, mapping: Mapping, precursor: Precursor, check=None
-) -> tuple[dict, list]:
-    """The JSON report of a design, and warnings for the user.
+def peak_bending(target: Target, mapping: Mapping, precursor: Precursor, check=None):
+    """The ribbons' peak bending strain at eps_re (a :class:`PeakBending`).
 
-    The peak bending strain is checked against the material: from the verified
-    prediction's own per-ribbon m when ``check`` (a Verification) is given, else
-    estimated with the mapping's m shared by every ribbon (pessimistic: the
-    prediction's short end ribbons buckle less than the geodesic).
+    From the verified prediction's own per-ribbon m when ``check`` (a
+    Verification) is given, else estimated with the mapping's m shared by every
+    ribbon (pessimistic: the prediction's short end ribbons buckle less than the
+    geodesic).
 
-    Lengths in mm, strains dimensionless, angles in degrees where named ``_deg``.
+    Raises
+    ------
+    DesignError
+        If the layout has no ribbons.
     """
-    sheet = target.sheet
+    thickness = target.sheet.thickness
     ribbons = precursor.ribbons
     if not ribbons:
         raise DesignError("the layout has no ribbons between its slits")
     lengths = np.array([r.length for r in ribbons])
     # Bending strain scales with 1/length, so short ribbons carry the peak.
-    strains = elastica.peak_bending_strain(mapping.m, lengths, sheet.thickness)
+    strains = elastica.peak_bending_strain(mapping.m, lengths, thickness)
     source = "estimated with the shared m"
     ribbon_x = np.array([r.x for r in ribbons])
     if check is not None:
         pred = check.prediction
-        strains = elastica.peak_bending_strain(pred.m, pred.length, sheet.thickness)
+        strains = elastica.peak_bending_strain(pred.m, pred.length, thickness)
         ribbon_x = check.predicted_apex()[:, 0]
         source = "from the verified prediction"
     worst = int(np.argmax(strains))
-    peak = float(strains[worst])
+    return PeakBending(float(strains[worst]), worst, float(ribbon_x[worst]), source)
+
+
+def design_report(
+    target: Target,
+    mapping: Mapping,
+    precursor: Precursor,
+    check=None,
+    *,
+    bending: PeakBending | None = None,
+) -> tuple[dict, list]:
+    """The JSON report of a design, and warnings for the user.
+
+    The peak bending strain (``bending``, default :func:`peak_bending`) is checked
+    against the material.
+
+    Lengths in mm, strains dimensionless, angles in degrees where named ``_deg``.
+
+    Raises
+    ------
+    DesignError
+        If the peak bending strain exceeds the material's limit.
+    """
+    sheet = target.sheet
+    if bending is None:
+        bending = peak_bending(target, mapping, precursor, check)
+    worst, peak = bending.ribbon, bending.strain
     warnings = []
     mat = sheet.material
     if peak > mat.limit_strain:
         raise DesignError(
             f"peak bending strain {100 * peak:.2f} % in ribbon {worst} (x = "
-            f"{ribbon_x[worst]:.2f} mm) exceeds the "
+            f"{bending.x:.2f} mm) exceeds the "
             f"{mat.name} limit of {100 * mat.limit_strain:g} %; use a thinner sheet "
             "or a larger min_slit_length"
         )
     if peak > mat.allowable_strain:
         warnings.append(
             f"peak bending strain {100 * peak:.2f} % in ribbon {worst} (x = "
-            f"{ribbon_x[worst]:.2f} mm) is above the {mat.name} allowable "
+            f"{bending.x:.2f} mm) is above the {mat.name} allowable "
             f"{100 * mat.allowable_strain:g} %: {mat.overstrain}"
         )
     fit = mapping.geodesic_fit
-    x0 = float(precursor.outline[:, 0].min())
-    x1 = float(precursor.outline[:, 0].max())
+    flat, stretched = grip_distance(precursor, mapping.eps_re)
     report = {
         "kirigami_cli_version": __version__,
         "name": target.name,
@@ -419,11 +514,11 @@ def design_report(
         "boundary_source": "derived from backbone and geodesic"
         if mapping.boundary_derived
         else "given",
-        "grip_distance_mm": {"flat": x1 - x0, "stretched": (x1 - x0) * (1 + mapping.eps_re)},
+        "grip_distance_mm": {"flat": flat, "stretched": stretched},
         **layout_report(precursor, sheet),
         "peak_bending_strain": peak,
         "peak_bending_strain_ribbon": worst,
-        "peak_bending_strain_source": source,
+        "peak_bending_strain_source": bending.source,
         "reference": dict(target.reference),
         "warnings": warnings,
     }

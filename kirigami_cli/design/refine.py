@@ -23,7 +23,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from kirigami_cli.design.verify import TargetShape, Verification, verify
-from kirigami_cli.errors import DesignError
+from kirigami_cli.errors import ConvergenceError, DesignError
 from kirigami_cli.geometry.outline import close_upper_half, upper_half
 from kirigami_cli.geometry.precursor import Precursor
 
@@ -129,9 +129,14 @@ def refine(
         evaluations[0] += 1
         try:
             pre = build(ring, slit_x=lo + slit_frac * (hi - lo))
-            out = (pre, eps, verify(target, pre, eps, **kwargs))
         except DesignError:
-            out = None
+            out = None  # the slits cannot be laid on this trial outline
+        else:
+            try:
+                out = (pre, eps, verify(target, pre, eps, **kwargs))
+            except ConvergenceError:
+                # the forward model did not converge here: score it as a poor trial
+                out = None
         cache[key] = out
         return out
 

@@ -1,4 +1,6 @@
-"""Check a design by running the forward model on its own precursor (docs/forward-model.md, section 4).
+"""Check a design by running the forward model on its own precursor.
+
+The check is described in docs/forward-model.md, section 4.
 
 The precursor is stretched to its eps_re by the forward model, and the predicted
 backbone, outline and surface are compared with the target's.

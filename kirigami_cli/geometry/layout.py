@@ -46,8 +46,10 @@ import numpy as np
 import shapely
 from shapely.geometry import Polygon
 
+from kirigami_cli.defaults import GRIP_HOLE_DIAMETER, GRIP_TAB_WIDTH, KERF, SLIT_STYLE, SLIT_STYLES
 from kirigami_cli.errors import DesignError, InputError
-from kirigami_cli.tolerances import OUTPUT_DECIMALS
+from kirigami_cli.tolerances import KERF_MITRE_LIMIT, OUTPUT_DECIMALS
+from kirigami_cli.validation import check_choice, check_integer, check_number
 
 #: Operation / layer names.
 CUT_INNER = "CUT_INNER"
@@ -75,17 +77,6 @@ LABEL_GAP = 2.0
 LABEL_CHAR_WIDTH = 0.6
 LABEL_DESCENT = 0.3
 
-#: Mitre limit of kerf offsets (shapely ``buffer``): sharper corners are bevelled.
-KERF_MITRE_LIMIT = 5.0
-
-SLIT_STYLES = ("line", "slot")
-
-#: Default grip tab width along Y (mm) and pin-hole diameter (mm): a 3 mm hole
-#: takes an M3 screw or a 3 mm dowel pin, and 10 mm leaves 3.5 mm of material on
-#: either side of it.
-GRIP_TAB_WIDTH = 10.0
-GRIP_HOLE_DIAMETER = 3.0
-
 
 @dataclass(frozen=True)
 class GripTabs:
@@ -107,9 +98,9 @@ class GripTabs:
     hole_diameter: float = GRIP_HOLE_DIAMETER
 
     def __post_init__(self) -> None:
-        length = _check_length(self.length, "grip_tabs.length", allow_zero=False)
-        width = _check_length(self.width, "grip_tabs.width", allow_zero=False)
-        hole = _check_length(self.hole_diameter, "grip_tabs.hole_diameter", allow_zero=True)
+        length = check_number(self.length, "grip_tabs.length")
+        width = check_number(self.width, "grip_tabs.width")
+        hole = check_number(self.hole_diameter, "grip_tabs.hole_diameter", positive=False, lo=0.0)
         if hole >= min(length, width):
             raise InputError(
                 f"a {hole:g} mm hole does not fit a {length:g} x {width:g} mm tab (length x width)",
@@ -316,16 +307,6 @@ class CutLayout:
         raise KeyError(name)
 
 
-def _check_length(value: object, name: str, *, allow_zero: bool) -> float:
-    if isinstance(value, bool) or not isinstance(value, int | float | np.integer | np.floating):
-        raise InputError(f"must be a number, got {value!r}", field=name)
-    v = float(value)
-    if not math.isfinite(v) or v < 0.0 or (v == 0.0 and not allow_zero):
-        bound = ">= 0" if allow_zero else "> 0"
-        raise InputError(f"must be finite and {bound} mm, got {value!r}", field=name)
-    return v
-
-
 def _slot_ring(x: float, y0: float, y1: float, r: float, rounded: bool, n_arc: int) -> np.ndarray:
     """Closed slot of half-width r around the segment (x, y0)-(x, y1); spans y0..y1 exactly.
 
@@ -427,11 +408,11 @@ def _hole_ring(centre: tuple[float, float], diameter: float, kerf: float, n: int
 def layout_from_precursor(
     precursor,
     *,
-    slit_style: str = "line",
+    slit_style: str = SLIT_STYLE,
     rounded_ends: bool = False,
     arc_segments: int = 16,
     reference_square: float | None = None,
-    kerf: float = 0.0,
+    kerf: float = KERF,
     grip_tabs: GripTabs | None = None,
 ) -> CutLayout:
     """Turn a precursor into a laser cut layout.
@@ -479,19 +460,14 @@ def layout_from_precursor(
     DesignError
         If kerf compensation would destroy a contour, or the grip tabs do not fit.
     """
-    if slit_style not in SLIT_STYLES:
-        choices = ", ".join(SLIT_STYLES)
-        raise InputError(f"must be one of {choices}, got {slit_style!r}", field="slit_style")
+    check_choice(slit_style, "slit_style", SLIT_STYLES)
     if rounded_ends and slit_style != "slot":
         raise InputError("rounded ends need slit_style='slot'", field="rounded_ends")
-    if isinstance(arc_segments, bool) or not isinstance(arc_segments, int | np.integer):
-        raise InputError(f"must be an integer, got {arc_segments!r}", field="arc_segments")
-    if arc_segments < 2 or arc_segments % 2:
-        raise InputError(f"must be an even integer >= 2, got {arc_segments}", field="arc_segments")
-    kerf = _check_length(kerf, "kerf", allow_zero=True)
+    arc_segments = check_integer(arc_segments, "arc_segments", lo=2, even=True)
+    kerf = check_number(kerf, "kerf", positive=False, lo=0.0)
     side = None
     if reference_square is not None:
-        side = _check_length(reference_square, "reference_square", allow_zero=False)
+        side = check_number(reference_square, "reference_square")
 
     cut_width = float(precursor.cut_width)
     r = 0.5 * cut_width

@@ -10,7 +10,12 @@ import numpy as np
 
 
 def close_upper_half(upper: np.ndarray) -> np.ndarray:
-    """Mirror an upper half outline (y >= 0, x increasing) into a closed CCW outline.
+    """Mirror an upper half outline (y >= 0, x increasing) into a closed outline.
+
+    The ring runs along the lower half from right to left, then along the upper
+    half from left to right: clockwise. Consumers that need an orientation
+    (:func:`~kirigami_cli.geometry.precursor.build_precursor`, the cut layout)
+    orient it themselves.
 
     End points off the axis are joined by straight grip edges across y = 0.
 
@@ -21,7 +26,7 @@ def close_upper_half(upper: np.ndarray) -> np.ndarray:
     Returns
     -------
     ndarray, shape (k, 2)
-        Closed outline, first point not repeated.
+        Closed clockwise outline, first point not repeated.
     """
     lower = upper[::-1] * np.array([1.0, -1.0])
     # Points on the axis appear once; points off it start the straight grip edges.

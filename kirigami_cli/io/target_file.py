@@ -20,9 +20,17 @@ from kirigami_cli.design.target import PrecursorSpec, Sheet, Target
 from kirigami_cli.errors import InputError
 from kirigami_cli.geometry.curves import Arc, CubicBezier, Curve, Line, Polyline, Segment, chain
 from kirigami_cli.io.inputs import MAX_CSV_BYTES, MAX_TARGET_BYTES, check_name, read_text
-from kirigami_cli.limits import MAX_SAMPLES, MAX_SIZE, MAX_THICKNESS, MIN_THICKNESS
+from kirigami_cli.limits import MAX_SAMPLES, MAX_SIZE, MAX_SLITS, MAX_THICKNESS, MIN_THICKNESS
 from kirigami_cli.mechanics.materials import PRESETS, Material
-from kirigami_cli.tolerances import CURVE_SAMPLES, JOIN_TOL
+from kirigami_cli.tolerances import (
+    CURVE_SAMPLES,
+    GEODESIC_END_RTOL,
+    GRAPH_RTOL,
+    JOIN_TOL,
+    SPAN_OVERLAP,
+)
+from kirigami_cli.validation import check_number
+from kirigami_cli.validation import kind as _kind
 
 # --------------------------------------------------------------------- helpers
 
@@ -74,11 +82,14 @@ class _Table:
             raise InputError(f"must be a string, not {_kind(value)}", field=self._name(key))
         return value
 
-    def table(self, key: str, required=True) -> _Table | None:
-        if key not in self.data and not required:
+    def table(self, key: str) -> _Table:
+        return _Table(self.raw(key), self._name(key))
+
+    def optional_table(self, key: str) -> _Table | None:
+        if key not in self.data:
             self.used.add(key)
             return None
-        return _Table(self.raw(key), self._name(key))
+        return self.table(key)
 
     def point(self, key: str) -> tuple[float, float]:
         return check_point(self.raw(key), self._name(key))
@@ -135,31 +146,6 @@ _KNOWN_KEYS = frozenset(
 )
 
 
-def _kind(value: Any) -> str:
-    return {dict: "a table", list: "an array", str: "a string", bool: "a boolean"}.get(
-        type(value), type(value).__name__
-    )
-
-
-def check_number(
-    value: Any, name: str, *, positive=True, lo=None, hi=None, integer=False
-) -> float | int:
-    """Validate one number from user input; return it as float (or int)."""
-    if isinstance(value, bool) or not isinstance(value, int | float):
-        raise InputError(f"must be a number, not {_kind(value)}", field=name)
-    if not math.isfinite(value):
-        raise InputError(f"must be finite, not {value}", field=name)
-    if integer and (value != int(value)):
-        raise InputError(f"must be a whole number, not {value}", field=name)
-    if positive and not value > 0:
-        raise InputError(f"must be > 0, not {value:g}", field=name)
-    if lo is not None and value < lo:
-        raise InputError(f"must be >= {lo:g}, not {value:g}", field=name)
-    if hi is not None and value > hi:
-        raise InputError(f"must be <= {hi:g}, not {value:g}", field=name)
-    return int(value) if integer else float(value)
-
-
 def check_point(value: Any, name: str) -> tuple[float, float]:
     if not isinstance(value, list) or len(value) != 2:
         raise InputError("must be a point [a, b] of two numbers", field=name)
@@ -179,7 +165,7 @@ def _points(value: Any, name: str, minimum: int) -> np.ndarray:
 def _read_csv(path: Path, name: str) -> np.ndarray:
     """Two numeric columns; a header line and '#' comments are skipped."""
     text = read_text(path, what="CSV file", limit=MAX_CSV_BYTES, field=name)
-    rows = []
+    rows: list[tuple[float, float]] = []
     for lineno, row in enumerate(csv.reader(text.splitlines()), start=1):
         if not row or not "".join(row).strip() or row[0].lstrip().startswith("#"):
             continue
@@ -254,7 +240,7 @@ def _graph_over_x(points: np.ndarray, name: str, what: str) -> np.ndarray:
         points = points[::-1].copy()
     dx = np.diff(points[:, 0])
     # Vertical pieces (dx == 0) are allowed: a round end meets the axis vertically.
-    back = np.flatnonzero(dx < -1e-9 * max(1.0, np.ptp(points[:, 0])))
+    back = np.flatnonzero(dx < -GRAPH_RTOL * max(1.0, np.ptp(points[:, 0])))
     if back.size:
         x = points[back[0], 0]
         raise InputError(
@@ -295,6 +281,8 @@ def _sheet(t: _Table) -> Sheet:
         name = m.string("name", "custom")
         youngs = m.number("youngs_modulus", hi=1e7)
         poisson = m.number("poisson", positive=False, lo=-0.999, hi=0.5)
+        if poisson >= 0.5:  # the ribbons' bending stiffness B ~ 1 / (1 - nu^2) needs nu < 0.5
+            raise InputError(f"must be < 0.5, not {poisson:g}", field=f"{t.path}.material.poisson")
         allowable = m.number("allowable_strain", 0.01, hi=1.0)
         limit = m.number("limit_strain", max(0.02, 2 * allowable), hi=10.0)
         m.finish()
@@ -311,7 +299,7 @@ def _sheet(t: _Table) -> Sheet:
     if not (has_width or has_count):
         raise InputError("is required (or give ribbon_count)", field=f"{t.path}.ribbon_width")
     ribbon_width = t.number("ribbon_width", None, hi=MAX_SIZE) if has_width else None
-    ribbon_count = t.number("ribbon_count", None, integer=True, hi=5000) if has_count else None
+    ribbon_count = t.number("ribbon_count", None, integer=True, hi=MAX_SLITS) if has_count else None
     if not has_width:
         t.used.add("ribbon_width")
     if not has_count:
@@ -341,7 +329,7 @@ def _header(root: _Table, default_name: str) -> tuple[str, str, int]:
                 field="name",
             ) from None
     description = root.string("description", "")
-    samp = root.table("sampling", required=False)
+    samp = root.optional_table("sampling")
     samples = CURVE_SAMPLES
     if samp is not None:
         samples = samp.number("samples", CURVE_SAMPLES, integer=True, lo=16, hi=MAX_SAMPLES)
@@ -371,7 +359,7 @@ def parse_target(data: dict, *, base: Path, default_name: str, source: str = "")
 
     backbone = boundary = geodesic = None
     boundary_closed = False
-    bb_table = root.table("backbone", required=False)
+    bb_table = root.optional_table("backbone")
     if bb_table is not None:
         pts = _curve(bb_table, base).sample(samples)
         bb_table.finish()
@@ -385,7 +373,7 @@ def parse_target(data: dict, *, base: Path, default_name: str, source: str = "")
             raise InputError("is flat (z = 0 everywhere): nothing to pop up", field="backbone")
         backbone = pts
 
-    bd_table = root.table("boundary", required=False)
+    bd_table = root.optional_table("boundary")
     if bd_table is not None:
         curve = _curve(bd_table, base)
         pts = curve.sample(samples)
@@ -413,7 +401,7 @@ def parse_target(data: dict, *, base: Path, default_name: str, source: str = "")
         lo = max(backbone[0, 0], boundary[0, 0])
         hi = min(backbone[-1, 0], boundary[-1, 0])
         span = max(np.ptp(backbone[:, 0]), np.ptp(boundary[:, 0]))
-        if hi - lo < 0.99 * span:
+        if hi - lo < SPAN_OVERLAP * span:
             raise InputError(
                 f"spans x = {boundary[0, 0]:.4g}..{boundary[-1, 0]:.4g} mm but the backbone "
                 f"spans {backbone[0, 0]:.4g}..{backbone[-1, 0]:.4g} mm; they must match",
@@ -440,7 +428,7 @@ def parse_target(data: dict, *, base: Path, default_name: str, source: str = "")
 
     sheet = _sheet(root.table("sheet"))
     reference = {}
-    ref = root.table("reference", required=False)
+    ref = root.optional_table("reference")
     if ref is not None:
         if ref.has("eps_re"):
             reference["eps_re"] = ref.number("eps_re", hi=100.0)
@@ -449,6 +437,7 @@ def parse_target(data: dict, *, base: Path, default_name: str, source: str = "")
     root.finish()
 
     extent = backbone if backbone is not None else boundary
+    assert extent is not None  # one of the two is required above
     size = float(np.ptp(extent[:, 0]))
     if size > MAX_SIZE:
         raise InputError(f"target is {size:.4g} mm long, beyond {MAX_SIZE:g} mm", field="backbone")
@@ -478,20 +467,28 @@ def _geodesic_points(pts: np.ndarray) -> np.ndarray:
     """A full Y-Z cross-section; a half one (apex to an end) is mirrored about the apex."""
     if pts[:, 1].max() <= JOIN_TOL:
         raise InputError("is flat (z = 0 everywhere)", field="geodesic")
-    z_tol = 1e-3 * pts[:, 1].max()
+    z_tol = GEODESIC_END_RTOL * pts[:, 1].max()
     ends_low = [abs(pts[0, 1]) <= z_tol, abs(pts[-1, 1]) <= z_tol]
     if all(ends_low):
-        return pts
+        return _distinct_ends(pts)
     if any(ends_low):
         if not ends_low[0]:
             pts = pts[::-1]
         y_apex = pts[-1, 0]
         mirrored = np.column_stack([2 * y_apex - pts[-2::-1, 0], pts[-2::-1, 1]])
-        return np.vstack([pts, mirrored])
+        return _distinct_ends(np.vstack([pts, mirrored]))
     raise InputError(
         "must end on the sheet plane z = 0 at one end (a half cross-section) or both",
         field="geodesic",
     )
+
+
+def _distinct_ends(pts: np.ndarray) -> np.ndarray:
+    """The cross-section, refused if its end points coincide (its chord is undefined)."""
+    size = float(np.max(np.hypot(pts[:, 0] - pts[0, 0], pts[:, 1] - pts[0, 1])))
+    if float(np.hypot(*(pts[-1] - pts[0]))) <= 1e-9 * size or size == 0.0:
+        raise InputError("the end points of the geodesic coincide: cannot tell its chord")
+    return pts
 
 
 def load_target(path: str | Path, overrides: dict | None = None) -> Target:

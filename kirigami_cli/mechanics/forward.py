@@ -6,19 +6,22 @@ Two ways to close the paper's shape functions (Eqs. 2-6), selected by ``model``:
     The deformed boundary is the affine image ``(x, y) -> ((1 + eps) x, s y)``
     of the flat one (about the grips' midpoint), with ``s`` chosen so that the
     boundary ribbon keeps its length; every ribbon chord becomes ``s l``. Fast,
-    closed form, but it cannot show sequential buckling.
+    closed form, but it cannot show sequential buckling
+    (:mod:`kirigami_cli.mechanics.kinematic`).
 ``"energy"``
     The boundary ribbon is an inextensible rod with in-plane bending stiffness
     ``B_b = E t w_b^3 / 12``; the ribbons are elastica whose energy depends on
     their chord only. The equilibrium minimises the total energy subject to the
-    grip distance and ``chord <= length`` (:mod:`kirigami_cli.mechanics.boundary`).
+    grip distance and ``chord <= length`` (:mod:`kirigami_cli.mechanics.equilibrium`).
 
 Both then place each ribbon's elastica in a plane tilted by ``alpha1``
 (:func:`kirigami_cli.mechanics.surface.tilt`). A straight end edge of the outline is part
 of the boundary, gripped at its midpoint (``end_edges="boundary"``, default), or
 an extra ribbon between its corners, held at the grip's x
 (``end_edges="ribbon"``, the inverse mapping's assumption). See
-``docs/forward-model.md``.
+``docs/forward-model.md``. Sequential buckling: :mod:`kirigami_cli.mechanics.buckling`.
+Arguments out of range raise ``ValueError``: user input is validated where it
+enters (the target reader, the command line), so that is a bug of the caller.
 
 Units: mm, MPa, N, N*mm, radians. X is the stretch axis, slits run along Y.
 Strain ``eps = (x_span - X_span) / X_span`` of the grip-to-grip distance.
@@ -27,24 +30,35 @@ Strain ``eps = (x_span - X_span) / X_span`` of the grip-to-grip distance.
 from __future__ import annotations
 
 import math
-import numbers
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
 
-from kirigami_cli.errors import DesignError, InputError
 from kirigami_cli.geometry.precursor import Precursor, build_precursor
-from kirigami_cli.mechanics import boundary, elastica, surface
+from kirigami_cli.mechanics import (
+    boundary,
+    boundary_state,
+    elastica,
+    equilibrium,
+    kinematic,
+    ribbon_energy,
+    surface,
+)
+from kirigami_cli.mechanics.arguments import (
+    check_choice,
+    check_count,
+    check_poisson,
+    check_positive_number,
+    check_strain,
+)
 
 __all__ = [
-    "BucklingSequence",
     "PAPER_SHEET",
+    "ForwardModel",
     "Prediction",
     "basic_outline",
     "basic_precursor",
-    "buckling_sequence",
-    "critical_strain",
     "curved_rectangle_outline",
     "predict",
     "sweep",
@@ -70,23 +84,15 @@ DEFAULT_BOUNDARY_SAMPLES = 128
 #: The energy model's SLSQP works on dense matrices of this size: O(N^3) a step.
 MAX_BOUNDARY_SAMPLES = 1024
 
-#: The energy model is continued in strain steps no larger than this: each
-#: equilibrium starts from the previous one, which keeps SLSQP on the branch the
-#: real sheet follows and makes every solve a few iterations.
-MAX_STRAIN_STEP = 0.1
-
-#: A step that fails is retried as this many sub-steps, up to _RETRIES times.
-_SUBSTEPS = 4
-_RETRIES = 2
+#: A ribbon counts as buckled iff its chord is shorter than its length by more
+#: than this relative amount (below it the elastica is flat to ~1e-4 of l in
+#: apex height, and the solver's constraint tolerance is ~1e-12).
+BUCKLED_RTOL = 1e-8
 
 #: |K| R^2 (R = X_span / 2) below this counts as zero Gaussian curvature (a
 #: cylinder): the geometric-mean radius of curvature is then above ~3.2 R, where
 #: a sphere of the sheet's size has |K| R^2 = 1.
 K_ZERO_TOL = 0.1
-
-#: Window (fraction of X_span) about the centre over which the boundary's
-#: curvature at the centre is fitted.
-_CURVATURE_WINDOW = 0.04
 
 #: The paper's sheet: PET, E = 3.5 GPa, nu = 0.38, t = 127 um (Hong et al. 2022).
 PAPER_SHEET = {"youngs_modulus": 3500.0, "poisson": 0.38, "thickness": 0.127}
@@ -121,7 +127,7 @@ def curved_rectangle_outline(
         Counter-clockwise, first point not repeated, centred on the origin (mm).
     """
     if not (width > 0.0 and edge_height >= 0.0 and -1.0 <= k_bar <= 1.0):
-        raise InputError(
+        raise ValueError(
             f"curved rectangle needs width > 0, edge_height >= 0 and -1 <= k_bar <= 1 "
             f"(got {width}, {edge_height}, {k_bar})"
         )
@@ -139,11 +145,9 @@ def curved_rectangle_outline(
         x[0], x[-1] = r, -r
     top = np.column_stack([x, y])
     bottom = np.column_stack([-x, -y])
-    parts = [top, bottom]
     if b > 0.0:
         # straight end edges carry a vertex at their midpoint, where the grips hold
-        parts = [top, [[-r, 0.0]], bottom, [[r, 0.0]]]
-        return np.vstack(parts)
+        return np.vstack([top, [[-r, 0.0]], bottom, [[r, 0.0]]])
     return np.vstack([top[:-1], bottom[:-1]])
 
 
@@ -181,7 +185,7 @@ def basic_outline(kind: str, size: float = 30.0, samples: int = 241) -> np.ndarr
         return curved_rectangle_outline(size, size, 0.0, 2)
     if kind == "biconcave":
         return curved_rectangle_outline(size, BICONCAVE_ASPECT * size, BICONCAVE_K_BAR, samples)
-    raise InputError(f"unknown basic precursor {kind!r}; use circle, square or biconcave")
+    raise ValueError(f"unknown basic precursor {kind!r}; use circle, square or biconcave")
 
 
 #: Sheet parameters of the basic precursors (mm): the paper's ribbon widths
@@ -200,8 +204,13 @@ BASIC_SHEET = {
 
 def basic_precursor(kind: str, size: float = 30.0) -> Precursor:
     """One of the paper's basic precursors, slit with its Fig. 1 ribbon width."""
-    outline = basic_outline(kind, size)
-    return build_precursor(outline, **BASIC_SHEET[kind])
+    sheet = BASIC_SHEET[kind]
+    return build_precursor(
+        basic_outline(kind, size),
+        ribbon_width=sheet["ribbon_width"],
+        cut_width=sheet["cut_width"],
+        boundary_width=sheet["boundary_width"],
+    )
 
 
 # --------------------------------------------------------------------------
@@ -377,45 +386,21 @@ class Prediction:
 
 
 def _check_inputs(model, youngs_modulus, poisson, thickness, boundary_samples, end_edges):
-    if model not in MODELS:
-        raise InputError(f"unknown forward model {model!r}; use 'energy' or 'kinematic'")
-    if end_edges not in END_EDGE_MODES:
-        raise InputError(
-            f"unknown end-edge model {end_edges!r}; use 'ribbon' or 'boundary'", field="end_edges"
-        )
-    for name, value in (("youngs_modulus", youngs_modulus), ("thickness", thickness)):
-        if not (_is_real(value) and math.isfinite(value) and value > 0.0):
-            raise InputError(f"{name} must be a positive number (got {value!r})", field=name)
-    if not (_is_real(poisson) and -1.0 < poisson < 0.5):
-        raise InputError(f"poisson must satisfy -1 < nu < 0.5 (got {poisson!r})", field="poisson")
-    if not (
-        isinstance(boundary_samples, numbers.Integral)
-        and not isinstance(boundary_samples, bool)
-        and 8 <= boundary_samples <= MAX_BOUNDARY_SAMPLES
-    ):
-        raise InputError(
-            f"boundary_samples must be an integer in 8..{MAX_BOUNDARY_SAMPLES} "
-            f"(got {boundary_samples!r})",
-            field="boundary_samples",
-        )
+    """Refuse arguments outside their documented ranges (``ValueError``)."""
+    check_choice(model, MODELS, "forward model")
+    check_choice(end_edges, END_EDGE_MODES, "end-edge model")
+    check_positive_number(youngs_modulus, "youngs_modulus")
+    check_positive_number(thickness, "thickness")
+    check_poisson(poisson)
+    check_count(boundary_samples, 8, MAX_BOUNDARY_SAMPLES, "boundary_samples")
 
 
-def _is_real(value) -> bool:
-    return isinstance(value, numbers.Real) and not isinstance(value, bool)
+class ForwardModel:
+    """One precursor with one material and model: predictions along a strain path.
 
-
-def _check_strain(strain) -> float:
-    try:
-        value = float(strain)
-    except (TypeError, ValueError) as exc:
-        raise InputError(f"strain must be a number (got {strain!r})", field="strain") from exc
-    if not (math.isfinite(value) and value >= 0.0):
-        raise InputError(f"strain must be finite and >= 0 (got {strain!r})", field="strain")
-    return value
-
-
-class _Forward:
-    """One precursor with one material and model: predictions along a strain path."""
+    Parameters as for :func:`predict`; ``model``, the material and the resolution
+    are checked here (``ValueError``).
+    """
 
     def __init__(
         self, precursor, model, youngs_modulus, poisson, thickness, boundary_samples, end_edges
@@ -427,58 +412,38 @@ class _Forward:
         w_b = precursor.boundary_width
         self.bb = youngs_modulus * thickness * w_b**3 / 12.0
         self.bd = np.asarray(
-            elastica.bending_stiffness(youngs_modulus, poisson, thickness, self.ref.widths)
+            ribbon_energy.bending_stiffness(youngs_modulus, poisson, thickness, self.ref.widths)
         )
         self.solver = (
-            boundary.EnergySolver(self.ref, self.bb, self.bd) if model == "energy" else None
+            equilibrium.EnergySolver(self.ref, self.bb, self.bd) if model == "energy" else None
         )
-        self.k_flat = _centre_curvature(self.ref.upper.points, self.ref)
+        self.k_flat = boundary_state.centre_curvature(self.ref.upper.points, self.ref)
 
     # -- configurations -------------------------------------------------------
 
-    def configuration(self, strain: float, start: tuple[float, np.ndarray] | None):
-        """Boundary configuration at ``strain``, continuing from ``start = (eps, state)``."""
-        if self.solver is None:
-            return boundary.kinematic(self.ref, strain, self.bb)
-        reach = self.ref.max_strain()
-        if strain > reach * (1.0 - 1e-6):
-            # refuse before continuing, so that the message names the requested strain
-            raise DesignError(
-                f"strain {strain:g} exceeds what the inextensible boundary ribbon allows: "
-                f"it is pulled straight at {reach:.4g}" + boundary.reach_hint(self.ref)
-            )
-        eps0, state = start if start is not None else (0.0, None)
-        n_steps = max(1, math.ceil(abs(strain - eps0) / MAX_STRAIN_STEP - 1e-9))
-        cfg = None
-        for target in np.linspace(eps0, strain, n_steps + 1)[1:]:
-            cfg = self._step(eps0, state, float(target))
-            eps0, state = float(target), cfg.state
-        if cfg is None:
-            cfg = self._step(eps0, state, strain)
-        return cfg
+    def configuration(
+        self, strain: float, start: tuple[float, np.ndarray] | None
+    ) -> boundary_state.Configuration:
+        """Boundary configuration at ``strain``, continuing from ``start = (eps, state)``.
 
-    def _step(self, eps0: float, state, strain: float, depth: int = 0):
-        try:
-            return self.solver.solve(strain, state)
-        except DesignError:
-            if depth >= _RETRIES or strain >= self.ref.max_strain():
-                raise
-        cfg = None
-        for target in np.linspace(eps0, strain, _SUBSTEPS + 1)[1:]:
-            cfg = self._step(eps0, state, float(target), depth + 1)
-            eps0, state = float(target), cfg.state
-        return cfg
+        The energy model follows the path by continuation (``EnergySolver.follow``);
+        raises ``ConvergenceError`` or ``DesignError`` as that does.
+        """
+        if self.solver is None:
+            return kinematic.kinematic(self.ref, strain, self.bb)
+        return self.solver.follow(strain, start)
 
     # -- predictions ----------------------------------------------------------
 
-    def prediction(self, strain: float, cfg: boundary.Configuration) -> Prediction:
+    def prediction(self, strain: float, cfg: boundary_state.Configuration) -> Prediction:
+        """The :class:`Prediction` of a boundary configuration at ``strain``."""
         ref = self.ref
         ell = ref.lengths
         if cfg.scale is not None:
             chord = cfg.scale * ell
         else:
             chord = np.minimum(np.linalg.norm(cfg.top - cfg.bottom, axis=1), ell)
-        buckled = chord < ell * (1.0 - boundary.BUCKLED_RTOL)
+        buckled = chord < ell * (1.0 - BUCKLED_RTOL)
         chord = np.where(buckled, chord, ell)
         m = np.zeros(ell.size)
         if np.any(buckled):
@@ -498,12 +463,7 @@ class _Forward:
         scale_k = gauss * (0.5 * ref.x_span) ** 2
         sign = 0 if abs(scale_k) < K_ZERO_TOL else int(math.copysign(1, scale_k))
         d0x = ref.upper.points[-1, 0] - ref.upper.points[0, 0]
-        # the halves share their end vertex at a pointed grip; at an end edge they
-        # end at its two corners, and the ring closes along the edge's chord
-        lower_part = cfg.lower if ref.edges[1] else cfg.lower[:-1]
-        upper_part = cfg.upper[::-1] if ref.edges[0] else cfg.upper[::-1][:-1]
-        ring = np.vstack([lower_part, upper_part])
-        chords = [len(lower_part) - 1] * ref.edges[1] + [len(ring) - 1] * ref.edges[0]
+        ring, chords = boundary_state.closed_ring(cfg, ref)
         return Prediction(
             strain=strain,
             model=self.model,
@@ -520,39 +480,19 @@ class _Forward:
             tilt_fallback=fallback,
             buckled=buckled,
             grip_distance=float(cfg.upper[-1, 0] - cfg.upper[0, 0] + ref.x_span - d0x),
-            energy_ribbons=float(np.sum(elastica.energy(m, ell, self.bd))),
+            energy_ribbons=float(np.sum(ribbon_energy.energy(m, ell, self.bd))),
             energy_boundary=cfg.energy_boundary,
             gaussian_curvature=gauss,
             curvature_sign=sign,
             peak_bending_strain=float(np.max(elastica.peak_bending_strain(m, ell, self.thickness))),
-            boundary_curvature=_centre_curvature(cfg.upper, ref),
+            boundary_curvature=boundary_state.centre_curvature(cfg.upper, ref),
             boundary_curvature_flat=self.k_flat,
             boundary_scale=float("nan") if cfg.scale is None else cfg.scale,
             boundary_width=ref.boundary_width,
             end_edge=ref.end_edge.copy(),
-            end_edge_segments=tuple(chords),
+            end_edge_segments=chords,
             state=cfg.state,
         )
-
-
-def _centre_curvature(upper: np.ndarray, ref: boundary.Reference) -> float:
-    """Curvature of the upper boundary half above the sheet's centre (1/mm, > 0 convex).
-
-    Slope of a least-squares line through the segment angles against arc length
-    over a window of ``_CURVATURE_WINDOW X_span`` about the centre; the upper half
-    runs left to right, so a convex (outward-bulging) boundary turns clockwise.
-    """
-    d = np.diff(upper, axis=0)
-    theta = np.unwrap(np.arctan2(d[:, 1], d[:, 0]))
-    s = np.concatenate([[0.0], np.cumsum(np.hypot(d[:, 0], d[:, 1]))])
-    s_mid = 0.5 * (s[:-1] + s[1:])
-    x_mid = 0.5 * (upper[:-1, 0] + upper[1:, 0])
-    centre_x = 0.5 * (upper[0, 0] + upper[-1, 0])
-    near = np.abs(x_mid - centre_x) <= 0.5 * _CURVATURE_WINDOW * ref.x_span
-    if np.count_nonzero(near) < 3:
-        near = np.argsort(np.abs(x_mid - centre_x))[:3]
-    slope = np.polyfit(s_mid[near], theta[near], 1)[0]
-    return float(-slope)
 
 
 def predict(
@@ -590,7 +530,7 @@ def predict(
     start : Prediction, optional
         A prediction of the same precursor, material and model to continue from
         (energy model); without it the energy model starts flat at strain 0 and is
-        continued in steps of at most ``MAX_STRAIN_STEP``.
+        continued in steps of at most ``equilibrium.MAX_STRAIN_STEP``.
 
     Returns
     -------
@@ -598,15 +538,17 @@ def predict(
 
     Raises
     ------
-    InputError
-        If an argument is out of range.
+    ValueError
+        If an argument is out of range (``TypeError`` if it is not a number).
+    ConvergenceError
+        If the energy model does not converge even in sub-steps.
     DesignError
         If the strain is beyond what the model (or the sheet) can reach.
     """
-    fwd = _Forward(
+    fwd = ForwardModel(
         precursor, model, youngs_modulus, poisson, thickness, boundary_samples, end_edges
     )
-    eps = _check_strain(strain)
+    eps = check_strain(strain)
     begin = None
     if start is not None and model == "energy":
         begin = (start.strain, start.state)
@@ -626,7 +568,8 @@ def sweep(
 ) -> tuple[Prediction, ...]:
     """Predictions along a strain path, each step continued from the previous one.
 
-    The energy model starts flat at strain 0; gaps wider than ``MAX_STRAIN_STEP``
+    The energy model starts flat at strain 0; gaps wider than
+    ``equilibrium.MAX_STRAIN_STEP``
     are bridged by intermediate steps. Arguments as for :func:`predict`.
 
     Returns
@@ -634,133 +577,14 @@ def sweep(
     tuple of Prediction
         One per strain, in the given order.
     """
-    fwd = _Forward(
+    fwd = ForwardModel(
         precursor, model, youngs_modulus, poisson, thickness, boundary_samples, end_edges
     )
     out = []
     begin = None
     for strain in strains:
-        eps = _check_strain(strain)
+        eps = check_strain(strain)
         cfg = fwd.configuration(eps, begin)
         begin = (eps, cfg.state)
         out.append(fwd.prediction(eps, cfg))
     return tuple(out)
-
-
-# --------------------------------------------------------------------------
-# sequential buckling
-# --------------------------------------------------------------------------
-
-
-@dataclass(frozen=True, eq=False)
-class BucklingSequence:
-    """When each ribbon buckles as the strain grows.
-
-    Attributes
-    ----------
-    ribbon_x : ndarray, shape (n,)
-        X of the discrete ribbons in the precursor (mm); end edges are not listed.
-    onset : ndarray, shape (n,)
-        Strain at which each ribbon starts to buckle: interpolated between sweep
-        steps (to zero shortening); NaN if it is still straight at ``strain_max``.
-    critical_strain : float
-        Onset of the last ribbon to buckle (the central ones of a concave
-        boundary), refined by bisection; NaN if some ribbon never buckles.
-    strains : ndarray
-        The sweep's strains.
-    """
-
-    ribbon_x: np.ndarray
-    onset: np.ndarray
-    critical_strain: float
-    strains: np.ndarray
-
-
-def buckling_sequence(
-    precursor: Precursor,
-    strain_max: float,
-    *,
-    steps: int = 30,
-    tol: float = 1e-4,
-    model: str = "energy",
-    youngs_modulus: float,
-    poisson: float,
-    thickness: float,
-    boundary_samples: int = DEFAULT_BOUNDARY_SAMPLES,
-    end_edges: str = DEFAULT_END_EDGES,
-) -> BucklingSequence:
-    """Sweep from 0 to ``strain_max`` and find where each ribbon starts to buckle.
-
-    Parameters
-    ----------
-    strain_max : float
-        Largest strain swept (> 0).
-    steps : int
-        Sweep steps (uniform in strain).
-    tol : float
-        Bisection tolerance of the critical strain.
-    Other parameters as for :func:`predict`.
-
-    Returns
-    -------
-    BucklingSequence
-    """
-    eps_max = _check_strain(strain_max)
-    if eps_max <= 0.0 or steps < 2:
-        raise InputError("buckling_sequence needs strain_max > 0 and steps >= 2")
-    fwd = _Forward(
-        precursor, model, youngs_modulus, poisson, thickness, boundary_samples, end_edges
-    )
-    strains = np.linspace(0.0, eps_max, steps + 1)[1:]
-    # the discrete ribbons only: end edges are the sheet's ends, not its slits
-    inner = np.flatnonzero(~fwd.ref.end_edge)
-    ell = fwd.ref.lengths[inner]
-    short = np.zeros((strains.size, ell.size))
-    states = []
-    begin = None
-    for k, eps in enumerate(strains):
-        cfg = fwd.configuration(float(eps), begin)
-        begin = (float(eps), cfg.state)
-        states.append(begin)
-        p = fwd.prediction(float(eps), cfg)
-        short[k] = np.where(p.buckled[inner], 1.0 - p.chord[inner] / ell, 0.0)
-    onset = np.full(ell.size, np.nan)
-    for i in range(ell.size):
-        hit = np.flatnonzero(short[:, i] > 0.0)
-        if hit.size == 0:
-            continue
-        k = int(hit[0])
-        lo = strains[k - 1] if k > 0 else 0.0
-        est = strains[k]
-        if k + 1 < strains.size and short[k + 1, i] > short[k, i]:
-            slope = (short[k + 1, i] - short[k, i]) / (strains[k + 1] - strains[k])
-            est = strains[k] - short[k, i] / slope
-        onset[i] = float(np.clip(est, lo, strains[k]))
-    critical = float("nan")
-    if not np.any(np.isnan(onset)):
-        last = int(np.argmax(onset))
-        k = int(np.flatnonzero(short[:, last] > 0.0)[0])
-        critical = _bisect_onset(
-            fwd, int(inner[last]), states[k - 1] if k > 0 else None, strains[k], tol
-        )
-    return BucklingSequence(
-        ribbon_x=fwd.ref.ribbon_x[inner], onset=onset, critical_strain=critical, strains=strains
-    )
-
-
-def _bisect_onset(fwd: _Forward, i: int, lo_state, hi: float, tol: float) -> float:
-    """Smallest strain (to ``tol``) at which ribbon ``i`` is buckled."""
-    lo = lo_state[0] if lo_state is not None else 0.0
-    while hi - lo > tol:
-        mid = 0.5 * (lo + hi)
-        cfg = fwd.configuration(mid, lo_state)
-        if fwd.prediction(mid, cfg).buckled[i]:
-            hi = mid
-        else:
-            lo, lo_state = mid, (mid, cfg.state)
-    return 0.5 * (lo + hi)
-
-
-def critical_strain(precursor: Precursor, strain_max: float, **kwargs) -> float:
-    """Strain at which the last ribbon buckles (see :func:`buckling_sequence`)."""
-    return buckling_sequence(precursor, strain_max, **kwargs).critical_strain

@@ -16,8 +16,10 @@ Procedure
 3. Existing targets are backed up by a hard link (a copy where the filesystem
    has no hard links) in the same directory, then every temporary is moved into
    place with :func:`os.replace` (atomic per file), in the mapping's order.
-   SIGINT, SIGTERM and SIGHUP are blocked during this step: one arriving is
-   delivered when the set is complete.
+   SIGINT, SIGTERM and SIGHUP are held during the whole call
+   (:class:`~kirigami_cli.io.export.signals.SignalGuard`): one arriving while
+   temporaries are written stops the writing at the next chunk and rolls back;
+   one arriving during this step is delivered when the set is complete.
 4. If anything fails (or an interrupt arrives while the temporaries are
    written), targets already replaced are restored from their backups, targets
    that did not exist are removed, and all temporaries are deleted, so
@@ -38,16 +40,17 @@ from __future__ import annotations
 
 import contextlib
 import errno
+import importlib.util
 import os
 import pathlib
 import shutil
-import signal
 import stat
 import tempfile
-import threading
+import time
 from collections.abc import Iterator, Mapping
 
 from kirigami_cli.errors import OutputError
+from kirigami_cli.io.export.signals import SignalGuard
 
 
 def _reason(error: OSError) -> str:
@@ -140,6 +143,12 @@ def write_outputs(files: Mapping[pathlib.Path, str | bytes]) -> None:
     if not items:
         return
 
+    with SignalGuard() as guard:
+        _write_set(items, guard)
+
+
+def _write_set(items: list[tuple[pathlib.Path, bytes]], guard: SignalGuard) -> None:
+    """Steps 1-4 of the procedure; ``guard`` holds the signals throughout."""
     created_dirs: list[pathlib.Path] = []
     current = items[0][0]
     try:
@@ -151,19 +160,23 @@ def write_outputs(files: Mapping[pathlib.Path, str | bytes]) -> None:
             if missing:
                 path.parent.mkdir(parents=True, exist_ok=True)
                 created_dirs.extend(missing)
-        with _locked(sorted({p.parent for p, _ in items})):
-            _write_locked(items)
+        with _locked(sorted({p.parent for p, _ in items}), guard):
+            _write_locked(items, guard)
     except BaseException as error:
-        with _signals_deferred():
-            for d in reversed(created_dirs):
-                with contextlib.suppress(OSError):
-                    d.rmdir()
+        for d in reversed(created_dirs):
+            with contextlib.suppress(OSError):
+                d.rmdir()
         if isinstance(error, OSError):
             raise _fail(current, error) from error
         raise
 
 
-def _write_locked(items: list[tuple[pathlib.Path, bytes]]) -> None:
+#: Temporaries are written in chunks of this many bytes, checking for an
+#: interrupt between them, so Ctrl-C stays prompt on large files.
+_CHUNK = 1 << 20
+
+
+def _write_locked(items: list[tuple[pathlib.Path, bytes]], guard: SignalGuard) -> None:
     """Steps 2-4 of the procedure, with the output directories locked."""
     umask = _umask()
     temps: dict[pathlib.Path, pathlib.Path] = {}
@@ -176,34 +189,33 @@ def _write_locked(items: list[tuple[pathlib.Path, bytes]]) -> None:
             _remove_stale(path)
         for path, data in items:
             current = path
-            # Created and recorded with signals blocked: an interrupt can never
-            # leave a temporary whose name this function does not know.
-            with _signals_deferred():
-                fd, name = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-                temps[path] = tmp = pathlib.Path(name)
+            guard.interrupted()
+            fd, name = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+            temps[path] = tmp = pathlib.Path(name)
             with os.fdopen(fd, "wb") as handle:
-                handle.write(data)
+                view = memoryview(data)
+                for start in range(0, len(view), _CHUNK):
+                    handle.write(view[start : start + _CHUNK])
+                    guard.interrupted()
                 handle.flush()
                 os.fsync(handle.fileno())
             # New files get open()'s default permissions, replaced ones keep theirs.
             mode = stat.S_IMODE(path.stat().st_mode) if path.exists() else 0o666 & ~umask
             os.chmod(tmp, mode)
-
-        # The commit: a handled signal (SIGINT, SIGTERM, SIGHUP) arriving now is
-        # delivered once the whole set is in place or wholly rolled back.
+        guard.interrupted()
+        # The commit: from here on a signal is delivered only once the whole set
+        # is in place (or, on an error, wholly rolled back).
         where = [current]
-        with _signals_deferred():
-            try:
-                _commit(items, temps, backups, replaced, where)
-            finally:
-                current = where[0]
+        try:
+            _commit(items, temps, backups, replaced, where)
+        finally:
+            current = where[0]
     except BaseException as error:
-        with _signals_deferred():
-            rollback_error = _rollback(replaced, backups)
-            for tmp in temps.values():
-                _remove(tmp)
-            for backup in backups.values():
-                _remove(backup)
+        rollback_error = _rollback(replaced, backups)
+        for tmp in temps.values():
+            _remove(tmp)
+        for backup in backups.values():
+            _remove(backup)
         if rollback_error is not None:
             raise OutputError(
                 f"cannot write {current}: {_describe(error)}; restoring "
@@ -231,7 +243,7 @@ def _commit(items, temps, backups, replaced, where: list[pathlib.Path]) -> None:
         os.replace(temps[path], path)
         replaced.append(path)
         del temps[path]
-    # Committed: nothing to roll back if a deferred signal is delivered on return.
+    # Committed: nothing to roll back if a held signal is delivered on return.
     replaced.clear()
     for backup in backups.values():
         _remove(backup)
@@ -240,34 +252,12 @@ def _commit(items, temps, backups, replaced, where: list[pathlib.Path]) -> None:
         _fsync_dir(directory)
 
 
-#: Signals whose handlers may run only after a commit: SIGINT raises
-#: KeyboardInterrupt, and the CLI turns SIGTERM and SIGHUP into an exception too.
-_DEFERRED = frozenset(
-    getattr(signal, name) for name in ("SIGINT", "SIGTERM", "SIGHUP") if hasattr(signal, name)
-)
-
-
-@contextlib.contextmanager
-def _signals_deferred() -> Iterator[None]:
-    """Block the handled signals for the duration (they stay pending, then are delivered)."""
-    if not hasattr(signal, "pthread_sigmask") or (
-        threading.current_thread() is not threading.main_thread()
-    ):
-        yield  # Python runs signal handlers in the main thread only
-        return
-    previous = signal.pthread_sigmask(signal.SIG_BLOCK, _DEFERRED)
-    try:
-        yield
-    finally:
-        signal.pthread_sigmask(signal.SIG_SETMASK, previous)
-
-
 #: Lock file used only where the output directory cannot be opened for reading.
 LOCK_FILE = ".kirigami.lock"
 
 
 @contextlib.contextmanager
-def _locked(directories: list[pathlib.Path]) -> Iterator[None]:
+def _locked(directories: list[pathlib.Path], guard: SignalGuard) -> Iterator[None]:
     """Hold an exclusive advisory lock on each directory (in sorted order: no deadlock).
 
     Two runs writing into one directory take turns, so the last one's set is what
@@ -276,9 +266,7 @@ def _locked(directories: list[pathlib.Path]) -> Iterator[None]:
     read, where :data:`LOCK_FILE` is locked instead); where the platform has no
     ``flock`` the writes proceed unlocked.
     """
-    try:
-        import fcntl
-    except ImportError:  # pragma: no cover - not POSIX
+    if importlib.util.find_spec("fcntl") is None:  # pragma: no cover - not POSIX
         yield
         return
     fds: list[int] = []
@@ -291,16 +279,33 @@ def _locked(directories: list[pathlib.Path]) -> Iterator[None]:
                 # lock a file in it instead, which then stays there
                 fd = os.open(directory / LOCK_FILE, os.O_WRONLY | os.O_CREAT, 0o666)
             fds.append(fd)
-            try:
-                fcntl.flock(fd, fcntl.LOCK_EX)
-            except OSError as error:
-                # filesystems without flock support (some network mounts)
-                if error.errno not in (errno.ENOLCK, errno.EOPNOTSUPP, errno.EINVAL):
-                    raise
+            _wait_for_lock(fd, guard)
         yield
     finally:
         for fd in fds:
             os.close(fd)  # closing releases the lock
+
+
+#: Seconds between attempts to take a lock another run holds.
+_LOCK_POLL = 0.02
+
+
+def _wait_for_lock(fd: int, guard: SignalGuard) -> None:
+    """Take an exclusive ``flock`` on ``fd``, polling so an interrupt still ends the wait."""
+    import fcntl
+
+    while True:
+        try:
+            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+            return
+        except BlockingIOError:
+            guard.interrupted()
+            time.sleep(_LOCK_POLL)
+        except OSError as error:
+            # filesystems without flock support (some network mounts): go unlocked
+            if error.errno in (errno.ENOLCK, errno.EOPNOTSUPP, errno.EINVAL):
+                return
+            raise
 
 
 def _remove_stale(path: pathlib.Path) -> None:

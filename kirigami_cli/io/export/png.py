@@ -9,28 +9,23 @@ drawing gives the same bytes with the same matplotlib version.
 from __future__ import annotations
 
 import io
-import numbers
 from collections.abc import Callable
 
-from kirigami_cli.errors import InputError
-
-#: Largest accepted resolution (a 10x8 inch figure at 1200 dpi is ~115 megapixels).
-MAX_DPI = 1200
+from kirigami_cli.limits import MAX_DPI, MIN_DPI
+from kirigami_cli.validation import check_integer
 
 _PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
 
 
 def check_dpi(dpi) -> int:
-    """Validate a resolution from a caller: an integer in 10..MAX_DPI.
+    """Validate a resolution from a caller: an integer in MIN_DPI..MAX_DPI (10..1200).
 
     Raises
     ------
     InputError
         With field ``dpi``.
     """
-    if isinstance(dpi, bool) or not isinstance(dpi, numbers.Integral) or not 10 <= dpi <= MAX_DPI:
-        raise InputError(f"must be an integer in 10..{MAX_DPI}, got {dpi!r}", field="dpi")
-    return int(dpi)
+    return check_integer(dpi, "dpi", lo=MIN_DPI, hi=MAX_DPI)
 
 
 def figure_png(draw: Callable, figsize: tuple[float, float], dpi: int) -> bytes:

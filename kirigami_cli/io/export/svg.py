@@ -31,17 +31,13 @@ byte-identical for identical input.
 from __future__ import annotations
 
 import io
-import math
-import numbers
 
 import svgwrite
 
-from kirigami_cli.errors import InputError
+from kirigami_cli.defaults import STROKE_WIDTH, SVG_MARGIN
 from kirigami_cli.geometry.layout import NOTES, NOTES_COLOR, CutLayout, CutPath
 from kirigami_cli.tolerances import OUTPUT_DECIMALS
-
-#: Default margin around the layout extent (mm).
-DEFAULT_MARGIN = 1.0
+from kirigami_cli.validation import check_number
 
 
 def _num(value: float) -> str:
@@ -55,17 +51,8 @@ def _hex(rgb: tuple[int, int, int]) -> str:
     return "#{:02x}{:02x}{:02x}".format(*rgb)
 
 
-def _check_positive(value: object, name: str, *, allow_zero: bool = False) -> float:
-    ok_type = isinstance(value, numbers.Real) and not isinstance(value, bool)
-    v = float(value) if ok_type else math.nan
-    if not math.isfinite(v) or v < 0.0 or (v == 0.0 and not allow_zero):
-        bound = ">= 0" if allow_zero else "> 0"
-        raise InputError(f"must be a finite number {bound} (mm), got {value!r}", field=name)
-    return v
-
-
 def svg_string(
-    layout: CutLayout, *, stroke_width: float = 0.01, margin: float = DEFAULT_MARGIN
+    layout: CutLayout, *, stroke_width: float = STROKE_WIDTH, margin: float = SVG_MARGIN
 ) -> str:
     """Render a layout as an SVG document.
 
@@ -89,8 +76,8 @@ def svg_string(
         If ``stroke_width`` is not finite and > 0 (field ``stroke_width``) or
         ``margin`` is not finite and >= 0 (field ``margin``).
     """
-    stroke_width = _check_positive(stroke_width, "stroke_width")
-    margin = _check_positive(margin, "margin", allow_zero=True)
+    stroke_width = check_number(stroke_width, "stroke_width")
+    margin = check_number(margin, "margin", positive=False, lo=0.0)
     x0, y0, x1, y1 = layout.extent
     ox, oy = x0 - margin, y1 + margin
     width = round(x1 - x0 + 2.0 * margin, OUTPUT_DECIMALS)

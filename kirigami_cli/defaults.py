@@ -1,0 +1,77 @@
+"""Defaults the command line and the library share: each value once.
+
+The ``kirigami`` options take their ``default=`` (and the choices they offer)
+from here, and so do the library's keyword defaults, so the two cannot drift
+apart. Plain Python only: the command line reads this module before it imports
+any numerics. Lengths in mm.
+"""
+
+# ------------------------------------------------------------------ design
+
+#: Inverse methods, cheapest first; ``auto`` tries the others in this order.
+METHODS = ("affine", "local", "optimize", "auto")
+
+#: Default inverse method: the paper's affine map (Eq. 8).
+METHOD = "affine"
+
+#: Shape tolerance of ``auto``: max backbone deviation, % of target length.
+TOLERANCE = 3.0
+
+#: A verified design whose prediction misses the target backbone by more than this
+#: (% of target length) is refused: the file would not make the shape.
+MAX_ERROR = 20.0
+
+#: Boundary segments per half in the energy-based forward model (verification,
+#: refinement and ``kirigami predict``).
+BOUNDARY_SAMPLES = 128
+
+#: Slits shorter than this many ribbon widths are not cut when the sheet gives no
+#: ``min_slit_length`` (target and ``[precursor]`` files alike,
+#: docs/target-format.md): a ribbon shorter than about four widths is a plate,
+#: not a slender elastica.
+MIN_SLIT_LENGTH_WIDTHS = 4.0
+
+# ------------------------------------------------------------- the laser job
+
+#: How slits are cut: single centre lines (the beam's kerf is the cut) or closed
+#: slots of the cut width.
+SLIT_STYLES = ("line", "slot")
+SLIT_STYLE = "line"
+
+#: Laser kerf (mm); 0 leaves compensation to the laser software.
+KERF = 0.0
+
+#: SVG stroke width (mm): a hairline, which laser software reads as "cut".
+STROKE_WIDTH = 0.01
+
+#: Blank border around an SVG drawing (mm).
+SVG_MARGIN = 1.0
+
+#: Smallest ligament (mm). 0.5 mm is two thirds of the narrowest ribbons the
+#: paper cut (0.75 mm, in 0.127 mm PET) and four thicknesses of that film:
+#: narrower strips are fragile to handle, and a laser's melted edge takes a
+#: noticeable share of them.
+MIN_LIGAMENT = 0.5
+
+#: Grip tab width along Y (mm) and pin-hole diameter (mm): a 3 mm hole takes an
+#: M3 screw or a 3 mm dowel pin, and 10 mm leaves 3.5 mm of material on either
+#: side of it.
+GRIP_TAB_WIDTH = 10.0
+GRIP_HOLE_DIAMETER = 3.0
+
+# ------------------------------------------------------------------ outputs
+
+#: What ``kirigami design`` can write, and writes unless told otherwise.
+DESIGN_FORMATS = ("dxf", "svg", "json", "png")
+DESIGN_OUTPUTS = ("dxf", "svg", "json")
+
+#: What ``kirigami predict`` can write, and writes unless told otherwise.
+PREDICT_FORMATS = ("ply", "obj", "stl", "csv", "png", "json")
+PREDICT_OUTPUTS = ("ply", "csv", "png", "json")
+
+# ------------------------------------------------------------------ predict
+
+#: Boundary models of ``kirigami predict``: the inextensible elastic rod
+#: (energy) or the affine image of the boundary (kinematic).
+MODELS = ("energy", "kinematic")
+MODEL = "energy"

@@ -1,0 +1,224 @@
+"""design/metrics.py: the shape error of a prediction and the sampled target surface.
+
+Known answers (a shape against itself, a copy shifted by d), brute-force O(n^2)
+Hausdorff distances and scipy's directed Hausdorff distance, and the closed-form
+Euler elastica (scipy's complete elliptic integrals) for the target surface.
+"""
+
+import math
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+from scipy.optimize import brentq
+from scipy.spatial.distance import directed_hausdorff
+from scipy.special import ellipe, ellipk
+
+from kirigami_cli.design.metrics import ShapeError, shape_error, target_surface
+
+M_ROUND = 0.324761659287  # h/c = 1/2 (docs/mapping.md), cf. tests/golden/*.json
+
+
+def _hausdorff(a: np.ndarray, b: np.ndarray) -> float:
+    """Symmetric Hausdorff distance by the full O(n m) distance matrix."""
+    d = np.linalg.norm(a[:, None, :] - b[None, :, :], axis=2)
+    return float(max(d.min(axis=1).max(), d.min(axis=0).max()))
+
+
+def _rho(m: float) -> float:
+    """Chord over length of the pinned elastica, 2 E/K - 1."""
+    return 2.0 * ellipe(m) / ellipk(m) - 1.0
+
+
+def _apex_to_chord(m: float) -> float:
+    """h/c = k / (2 E - K)."""
+    return math.sqrt(m) / (2.0 * ellipe(m) - ellipk(m))
+
+
+@pytest.fixture(scope="module")
+def dome():
+    """A small target: a parabolic backbone over x in [0, 30], round cross-sections."""
+    x = np.linspace(0.0, 30.0, 61)
+    half = 8.0 * (1.0 - ((x - 15.0) / 15.0) ** 2)
+    upper = np.column_stack([x, half])
+    backbone = np.column_stack([x, half])  # h/c = 1/2: apex = chord / 2 = half-width
+    points = target_surface(backbone, upper, M_ROUND, stations=12, per_ribbon=9)
+    return backbone, upper, points
+
+
+def _self_prediction(dome):
+    backbone, upper, points = dome
+    apex = backbone[5:-5:3].copy()  # predicted stations: a subset, in the interior
+    return apex, upper.copy(), points.copy()
+
+
+def test_a_shape_against_itself_has_zero_error(dome):
+    backbone, upper, points = dome
+    err = shape_error(backbone, upper, points, *_self_prediction(dome))
+    assert err.backbone_max == 0.0 and err.backbone_rms == 0.0
+    assert err.boundary_max == 0.0 and err.boundary_rms == 0.0
+    assert err.surface_hausdorff == 0.0
+    assert err.score == 0.0
+    assert err.length == 30.0
+
+
+def test_a_prediction_bulging_the_other_way_counts_as_the_same_shape(dome):
+    """Only |z| is compared: a sheet popped down is the mirror image of one popped up."""
+    backbone, upper, points = dome
+    apex, pu, pp = _self_prediction(dome)
+    err = shape_error(backbone, upper, points, apex * [1, -1], pu, pp * [1, 1, -1])
+    assert err.backbone_max == 0.0 and err.surface_hausdorff == 0.0
+
+
+@settings(max_examples=30, deadline=None, derandomize=True)
+@given(
+    dz=st.lists(st.floats(-3.0, 3.0), min_size=4, max_size=20),
+    a=st.floats(1.0, 10.0),
+    b=st.floats(-0.2, 0.2),
+)
+def test_backbone_error_is_the_apex_offset_at_interpolated_stations(dz, a, b):
+    """A straight target backbone z = a + b x, so interpolation between its nodes is exact."""
+    x_t = np.linspace(0.0, 40.0, 9)
+    backbone = np.column_stack([x_t, a + b * x_t])
+    upper = np.column_stack([x_t, np.full_like(x_t, 5.0)])
+    dz = np.array(dz)
+    x_p = np.linspace(1.3, 38.1, dz.size)  # between the target's nodes
+    z_p = a + b * x_p + dz
+    apex = np.column_stack([x_p, z_p])
+    pts = np.zeros((1, 3))
+    err = shape_error(backbone, upper, pts, apex, upper, pts)
+    # |z_pred| is compared: clip the brute-force deviation the same way
+    dev = np.abs(np.abs(z_p) - (a + b * x_p))
+    assert err.backbone_max == pytest.approx(dev.max(), abs=1e-12)
+    assert err.backbone_rms == pytest.approx(math.sqrt(float(np.mean(dev**2))), abs=1e-12)
+    assert err.backbone_max_x == x_p[int(np.argmax(dev))]
+    assert err.score == pytest.approx(100.0 * dev.max() / 40.0, abs=1e-10)
+
+
+def test_a_backbone_lifted_by_d_misses_by_exactly_d(dome):
+    backbone, upper, points = dome
+    apex, pu, pp = _self_prediction(dome)
+    d = 0.75
+    err = shape_error(backbone, upper, points, apex + [0.0, d], pu, pp)
+    assert err.backbone_max == pytest.approx(d, rel=1e-12)
+    assert err.backbone_rms == pytest.approx(d, rel=1e-12)
+    assert err.boundary_max == 0.0 and err.surface_hausdorff == 0.0
+
+
+def test_boundary_error_over_the_overlap_only_and_in_any_point_order(dome):
+    backbone, upper, points = dome
+    apex = backbone[5:-5:3]
+    inside = (upper[:, 0] >= 6.0) & (upper[:, 0] <= 21.0)
+    offset = 0.3 + 0.02 * upper[inside, 0]  # a tilted offset: max at the right end
+    pred_upper = upper[inside] + np.column_stack([np.zeros(offset.size), offset])
+    err = shape_error(backbone, upper, points, apex, pred_upper[::-1], points)
+    assert err.boundary_max == pytest.approx(offset.max(), rel=1e-12)
+    assert err.boundary_rms == pytest.approx(math.sqrt(float(np.mean(offset**2))), rel=1e-12)
+    # no overlap at all: the boundary cannot be compared, the error is infinite
+    far = pred_upper + [100.0, 0.0]
+    assert shape_error(backbone, upper, points, apex, far, points).boundary_max == math.inf
+
+
+def test_flat_surface_lifted_by_d_is_exactly_d_away():
+    """A grid shifted along its normal: every nearest point is straight above, distance d."""
+    gx, gy = np.meshgrid(np.linspace(0, 10, 11), np.linspace(-4, 4, 9))
+    grid = np.column_stack([gx.ravel(), gy.ravel(), np.full(gx.size, 2.0)])
+    line = np.array([[0.0, 1.0], [10.0, 1.0]])
+    err = shape_error(line, line, grid, line, line, grid + [0.0, 0.0, 0.4])
+    assert err.surface_hausdorff == pytest.approx(0.4, rel=1e-12)
+
+
+@settings(max_examples=30, deadline=None, derandomize=True)
+@given(seed=st.integers(0, 2**32 - 1), n=st.integers(1, 25), k=st.integers(1, 25))
+def test_surface_distance_is_the_symmetric_hausdorff_distance(seed, n, k):
+    rng = np.random.default_rng(seed)
+    target = rng.uniform(-5.0, 5.0, (n, 3))
+    target[:, 2] = np.abs(target[:, 2])
+    pred = rng.uniform(-5.0, 5.0, (k, 3))  # z of either sign: compared as |z|
+    line = np.array([[-5.0, 1.0], [5.0, 1.0]])
+    err = shape_error(line, line, target, line, line, pred)
+    folded = pred * [1.0, 1.0, 1.0]
+    folded[:, 2] = np.abs(folded[:, 2])
+    assert err.surface_hausdorff == pytest.approx(_hausdorff(target, folded), rel=1e-12)
+    ref = max(directed_hausdorff(target, folded)[0], directed_hausdorff(folded, target)[0])
+    assert err.surface_hausdorff == pytest.approx(ref, rel=1e-12)
+
+
+def test_surface_distance_counts_both_directions():
+    """An extra point on either side sets the distance: not only prediction -> target."""
+    base = np.array([[0.0, 0.0, 1.0], [1.0, 0.0, 1.0], [2.0, 0.0, 1.0]])
+    stray = np.array([[1.0, 3.0, 1.0]])
+    line = np.array([[0.0, 1.0], [2.0, 1.0]])
+    with_stray = np.vstack([base, stray])
+    a = shape_error(line, line, base, line, line, with_stray).surface_hausdorff
+    b = shape_error(line, line, with_stray, line, line, base).surface_hausdorff
+    assert a == b == pytest.approx(3.0)
+
+
+def test_percentages_are_of_the_targets_length():
+    err = ShapeError(
+        backbone_max=1.5,
+        backbone_rms=0.5,
+        boundary_max=2.0,
+        boundary_rms=1.0,
+        surface_hausdorff=3.0,
+        length=60.0,
+        backbone_max_x=12.5,
+    )
+    d = err.as_dict()
+    assert d["target_length_mm"] == 60.0 and d["backbone_max_at_x_mm"] == 12.5
+    for key in (
+        "backbone_max",
+        "backbone_rms",
+        "boundary_max",
+        "boundary_rms",
+        "surface_hausdorff",
+    ):
+        assert d[f"{key}_mm"] == getattr(err, key)
+        assert d[f"{key}_percent"] == pytest.approx(100.0 * getattr(err, key) / 60.0, rel=1e-15)
+    assert len(d) == 12
+    assert err.score == d["backbone_max_percent"] == pytest.approx(2.5)
+
+
+def test_length_is_the_targets_grip_to_grip_span_along_x(dome):
+    backbone, upper, points = dome
+    shifted = upper + [-7.0, 0.0]
+    err = shape_error(
+        backbone - [7.0, 0.0], shifted, points, backbone[5:-5] - [7.0, 0.0], shifted, points
+    )
+    assert err.length == pytest.approx(30.0, rel=1e-15)
+
+
+@pytest.mark.parametrize("q", [0.1, 0.5, 1.2])
+def test_target_surface_cross_sections_are_elastica_across_the_chord(q):
+    """Each station: ends at +-y(x), apex (h/c) * chord high, arc length chord / rho(m)."""
+    m = brentq(lambda mm: _apex_to_chord(mm) - q, 1e-12, 0.8261)
+    x = np.linspace(-10.0, 20.0, 31)
+    half = 3.0 + 2.0 * np.sin(x / 7.0)
+    upper = np.column_stack([x, half])
+    stations, per = 7, 801
+    pts = target_surface(upper, upper, m, stations=stations, per_ribbon=per)
+    assert pts.shape == (stations * per, 3)
+    xs = np.linspace(-10.0, 20.0, stations + 2)[1:-1]  # interior stations, evenly spaced
+    for i, sec in enumerate(pts.reshape(stations, per, 3)):
+        h = float(np.interp(xs[i], x, half))
+        np.testing.assert_allclose(sec[:, 0], xs[i], rtol=0, atol=1e-12)
+        assert sec[0, 1] == pytest.approx(-h, rel=1e-9) and sec[-1, 1] == pytest.approx(h, rel=1e-9)
+        assert sec[[0, -1], 2] == pytest.approx([0.0, 0.0], abs=1e-9)
+        assert sec[:, 2].max() == pytest.approx(q * 2.0 * h, rel=1e-6)
+        arc = float(np.hypot(np.diff(sec[:, 1]), np.diff(sec[:, 2])).sum())
+        assert arc == pytest.approx(2.0 * h / _rho(m), rel=1e-5)
+        # mirror-symmetric about its apex
+        np.testing.assert_allclose(sec[::-1, 1], -sec[:, 1], atol=1e-9)
+        np.testing.assert_allclose(sec[::-1, 2], sec[:, 2], atol=1e-9)
+
+
+def test_target_surface_skips_stations_of_zero_width():
+    x = np.array([0.0, 10.0, 20.0, 30.0])
+    upper = np.column_stack([x, [0.0, 0.0, 4.0, 0.0]])  # no width over x in [0, 10]
+    pts = target_surface(upper, upper, M_ROUND, stations=9, per_ribbon=5)
+    xs = np.linspace(0.0, 30.0, 11)[1:-1]
+    wide = xs[np.interp(xs, x, upper[:, 1]) > 0]
+    np.testing.assert_array_equal(np.unique(pts[:, 0]), wide)
+    assert len(pts) == 5 * wide.size

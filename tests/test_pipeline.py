@@ -1,0 +1,253 @@
+"""design/pipeline.py (make_design): method selection, options, reports, flat precursors.
+
+``auto`` is checked against the methods run one by one on the same target; the
+report against the mapping, the layout and the closed-form elastica. The
+``optimize`` method runs on a small budget here (tests/test_refine.py checks it).
+"""
+
+import math
+
+import numpy as np
+import pytest
+from conftest import DESIGNS, DOME
+from scipy.special import ellipk
+from shapely.geometry import Point, Polygon
+
+from kirigami_cli.design import pipeline
+from kirigami_cli.design import refine as refine_module
+from kirigami_cli.design.inverse import affine_mapping
+from kirigami_cli.design.pipeline import (
+    Options,
+    make_design,
+    make_precursor_design,
+    ribbon_width_for_count,
+)
+from kirigami_cli.errors import DesignError, InputError
+from kirigami_cli.io.target_file import load_document, load_target
+
+SAMPLES = 32
+VASE = DESIGNS / "vase.toml"
+DROPLET = DESIGNS / "droplet.toml"
+
+RHOMBUS = """
+name = "rhombus"
+units = "mm"
+[precursor]
+segments = [{ type = "polyline", points = [[-20.0, 0.0], [0.0, 5.0], [20.0, 0.0]] }]
+[sheet]
+thickness = 0.127
+ribbon_width = 1.5
+cut_width = 0.2
+boundary_width = 0.75
+"""
+
+
+@pytest.fixture
+def small_optimize(monkeypatch):
+    """`optimize` with 2 correction nodes and 8 forward solves (about 0.2 s)."""
+    real = refine_module.refine
+
+    def small(*args, **kwargs):
+        kwargs.update(nodes=2, max_evaluations=8)
+        return real(*args, **kwargs)
+
+    monkeypatch.setattr(refine_module, "refine", small)
+    if hasattr(pipeline, "refine"):  # in case the pipeline imports it at module level
+        monkeypatch.setattr(pipeline, "refine", small)
+
+
+def _opts(**kw):
+    return Options(boundary_samples=SAMPLES, **kw)
+
+
+def _score(path, method, **kw):
+    return make_design(load_target(path), _opts(method=method, **kw)).verification.error.score
+
+
+def test_defaults_are_the_verified_affine_map():
+    opts = Options()
+    assert (opts.method, opts.verify) == ("affine", True)
+    target = load_target(VASE)
+    design = make_design(target)  # options=None: the defaults
+    mp = affine_mapping(target)
+    assert design.mapping.method == design.report["method"] == "affine"
+    assert (design.mapping.eps_re, design.mapping.eta_x) == (mp.eps_re, mp.eta_x)
+    assert design.verification is not None
+    assert design.report["verification"] == design.verification.as_dict()
+    assert design.verification.strain == mp.eps_re
+    assert "methods_tried" not in design.report
+    assert design.notes == () and design.report["notes"] == []
+
+
+def test_report_agrees_with_the_mapping_the_layout_and_the_prediction():
+    design = make_design(load_target(VASE), _opts())
+    r, mp, pre = design.report, design.mapping, design.precursor
+    assert r["eps_re"] == mp.eps_re and r["eta_y"] == mp.eta_y and r["m"] == mp.m
+    assert r["chord_ratio"] == pytest.approx(1.0 / mp.eta_y, rel=1e-15)
+    # stretched by eps_re the grips are as far apart as the target is long (60 mm)
+    assert r["grip_distance_mm"]["flat"] == pytest.approx(np.ptp(pre.outline[:, 0]), rel=1e-15)
+    assert r["grip_distance_mm"]["stretched"] == pytest.approx(60.0, rel=1e-12)
+    assert r["slit_count"] == len(pre.slits)
+    assert r["ribbon_count"] == len(pre.ribbons)
+    assert r["ribbon_lengths_mm"] == [rb.length for rb in pre.ribbons]
+    assert r["peak_bending_strain_source"] == "from the verified prediction"
+    pred = design.verification.prediction
+    assert r["peak_bending_strain"] == pytest.approx(pred.peak_bending_strain, rel=1e-12)
+
+
+def test_unverified_report_estimates_the_peak_strain_with_the_shared_m():
+    """Closed form: the pinned elastica's peak curvature is 4 k K(m) / l, at its apex."""
+    design = make_design(load_target(VASE), _opts(verify=False))
+    assert design.verification is None and design.report["verification"] is None
+    r = design.report
+    assert r["peak_bending_strain_source"] == "estimated with the shared m"
+    m, t = design.mapping.m, 0.127
+    lengths = np.array([rb.length for rb in design.precursor.ribbons])
+    strain = 0.5 * t * 4.0 * math.sqrt(m) * ellipk(m) / lengths
+    assert r["peak_bending_strain"] == pytest.approx(strain.max(), rel=1e-9)
+    assert r["peak_bending_strain_ribbon"] == int(np.argmin(lengths))  # the shortest ribbon
+
+
+def test_unknown_method_is_an_input_error_listing_the_methods():
+    with pytest.raises(InputError) as exc:
+        make_design(load_target(VASE), Options(method="best"))
+    assert exc.value.message == "unknown method 'best' (use affine, local, optimize, auto)"
+    assert exc.value.field is not None
+
+
+def test_auto_picks_the_cheapest_method_that_meets_the_tolerance():
+    affine, local = _score(VASE, "affine"), _score(VASE, "local")
+    assert local < affine  # the vase's per-piece isometry is closer (9.0 vs 10.0 %)
+    tol = 0.5 * (affine + local)
+    design = make_design(load_target(VASE), _opts(method="auto", tolerance=tol))
+    assert design.mapping.method == design.report["method"] == "local"
+    assert design.verification.error.score == pytest.approx(local, rel=1e-12)
+    assert design.report["methods_tried"] == [
+        {"method": "affine", "backbone_max_percent": pytest.approx(affine, rel=1e-12)},
+        {"method": "local", "backbone_max_percent": pytest.approx(local, rel=1e-12)},
+    ]
+    assert design.notes[-1] == (
+        f"auto picked local: max backbone deviation {local:.2f} % <= tolerance {tol:g} % "
+        "(cheaper methods did not meet it)"
+    )
+    assert design.report["notes"] == list(design.notes)
+    assert design.warnings == ()
+
+
+def test_auto_stops_at_affine_when_it_is_good_enough():
+    design = make_design(load_target(VASE), _opts(method="auto", tolerance=50.0))
+    score = design.verification.error.score
+    assert design.mapping.method == "affine"
+    assert design.report["methods_tried"] == [{"method": "affine", "backbone_max_percent": score}]
+    assert design.notes == (
+        f"auto picked affine: max backbone deviation {score:.2f} % <= tolerance 50 %",
+    )
+
+
+def test_auto_records_refusals_and_warns_when_no_method_meets_the_tolerance(small_optimize):
+    target = load_target(DROPLET)
+    # auto verifies every method, whatever Options.verify says
+    design = make_design(target, _opts(method="auto", tolerance=0.0, verify=False))
+    tried = design.report["methods_tried"]
+    assert [t["method"] for t in tried] == ["affine", "local", "optimize"]
+    assert tried[1]["refused"].startswith("local isometry infeasible for x = 7.9")
+    with pytest.raises(DesignError) as refused:
+        make_design(target, _opts(method="local"))
+    assert tried[1]["refused"] == str(refused.value)
+    scores = {t["method"]: t["backbone_max_percent"] for t in tried if "refused" not in t}
+    best = min(scores, key=scores.get)
+    assert design.mapping.method == best
+    assert design.verification.error.score == scores[best]
+    assert scores["affine"] == pytest.approx(_score(DROPLET, "affine"), rel=1e-12)
+    note = (
+        f"auto picked {best}: no method met the tolerance 0 %; "
+        f"this one came closest ({scores[best]:.2f} %)"
+    )
+    assert design.notes[-1] == note
+    assert design.warnings[-1] == note and design.report["warnings"][-1] == note
+
+
+def test_auto_refuses_when_even_the_closest_method_misses_by_more_than_max_error(small_optimize):
+    with pytest.raises(
+        DesignError, match=r"^the (affine|optimize) design does not make the target"
+    ):
+        make_design(load_target(DROPLET), _opts(method="auto", tolerance=0.0, max_error=1.0))
+
+
+def test_auto_with_every_method_refused_says_why(write_target):
+    spike = DOME.replace(
+        '[{ type = "arc", center = [0.0, 0.0], radius = 20.0, start_angle = 180.0, end_angle = 0.0 }]',
+        '[{ type = "polyline", points = [[0, 0], [2, 20], [4, 0]] }]',
+    )
+    with pytest.raises(
+        DesignError, match=r"^no inverse method works for this target: no eta_x exists"
+    ):
+        make_design(load_target(write_target(spike)), _opts(method="auto"))
+
+
+def test_optimize_always_runs_the_forward_model(small_optimize):
+    design = make_design(load_target(DROPLET), _opts(method="optimize", verify=False))
+    assert design.verification is not None
+    assert design.report["verification"] == design.verification.as_dict()
+    assert design.notes[0].startswith("refined in ")
+    # it never returns worse than the affine map it starts from
+    assert design.verification.error.score <= _score(DROPLET, "affine")
+
+
+def test_max_error_refuses_a_design_its_own_prediction_misses():
+    score = _score(VASE, "affine")
+    ok = make_design(load_target(VASE), _opts(max_error=score * 1.001))
+    assert ok.verification.error.score == score
+    with pytest.raises(DesignError, match=r"^the affine design does not make the target"):
+        make_design(load_target(VASE), _opts(max_error=score * 0.999))
+
+
+def test_precursor_file_is_laid_out_without_a_target(write_target):
+    spec = load_document(write_target(RHOMBUS))
+    design = make_precursor_design(spec)
+    r, pre = design.report, design.precursor
+    assert design.mapping is None and design.verification is None
+    assert r["kind"] == "precursor" and r["name"] == "rhombus"
+    assert "eps_re" not in r and "method" not in r
+    assert r["slit_count"] == len(pre.slits) and r["ribbon_count"] == len(pre.ribbons)
+    assert r["sheet"]["width_mm"] == pytest.approx(40.0)
+    assert r["sheet"]["height_mm"] == pytest.approx(10.0)
+    assert r["warnings"] == []
+    # the outline is the file's, mirrored: a rhombus of area 40 * 10 / 2
+    assert Polygon(pre.outline).area == pytest.approx(200.0)
+    # slit ends stop one boundary width inside the outline
+    ring = Polygon(pre.outline).exterior
+    for s in pre.slits:
+        for y in (s.y_start, s.y_end):
+            assert ring.distance(Point(s.x, y)) == pytest.approx(0.75, rel=1e-6)
+    # without min_slit_length, slits shorter than 4 ribbon widths are not cut, as in a
+    # target file (docs/target-format.md); the rhombus's tips have slits of 1.65..5.9 mm
+    lengths = np.array([s.length for s in pre.slits])
+    assert lengths.min() >= 4 * 1.5
+    four_widths = make_precursor_design(
+        load_document(write_target(RHOMBUS + "min_slit_length = 6.0\n", "r6.toml"))
+    )
+    assert four_widths.precursor.slits == pre.slits
+    one_width = make_precursor_design(
+        load_document(write_target(RHOMBUS + "min_slit_length = 1.5\n", "r1.toml"))
+    )
+    short = [s.length for s in one_width.precursor.slits]
+    assert min(short) >= 1.5 and sum(1 for v in short if v < 6.0) >= 4
+
+
+@pytest.mark.parametrize("count", [5, 12])
+def test_ribbon_count_lays_exactly_that_many_ribbons(write_target, count):
+    text = DESIGNS.joinpath("fig1", "square.toml").read_text()
+    text = text.replace("ribbon_width = 1.5", f"ribbon_count = {count}")
+    design = make_precursor_design(load_document(write_target(text)))
+    assert len(design.precursor.ribbons) == count
+    # (count + 2) pitches span the inner region plus one cut: (30 - 2 * 0.75 + 0.2) / (count + 2)
+    pitch = (30.0 - 2 * 0.75 + 0.2) / (count + 2)
+    assert design.precursor.ribbon_width == pytest.approx(pitch - 0.2, rel=1e-6)
+
+
+def test_too_many_ribbons_do_not_fit():
+    square = np.array([(-15.0, -15.0), (15.0, -15.0), (15.0, 15.0), (-15.0, 15.0)])
+    assert ribbon_width_for_count(square, 10, 0.2, 0.75) == pytest.approx(28.7 / 12 - 0.2)
+    with pytest.raises(DesignError, match=r"^200 ribbons do not fit: with 0\.2 mm cuts"):
+        ribbon_width_for_count(square, 200, 0.2, 0.75)

@@ -1,0 +1,196 @@
+"""design/refine.py: the ``optimize`` method's search, on a small budget.
+
+One refinement of the bundled vase (2 correction nodes, 8 forward solves, 32
+boundary segments per half) is run with every ``build`` and ``verify`` call
+recorded, so the result can be checked against the calls it was made from and
+against fresh predictions.
+"""
+
+import numpy as np
+import pytest
+from conftest import DESIGNS
+
+from kirigami_cli.design import pipeline
+from kirigami_cli.design import refine as refine_module
+from kirigami_cli.design.inverse import affine_mapping
+from kirigami_cli.design.pipeline import Options, make_design
+from kirigami_cli.design.refine import refine
+from kirigami_cli.design.verify import TargetShape, verify
+from kirigami_cli.errors import DesignError
+from kirigami_cli.geometry.outline import upper_half
+from kirigami_cli.geometry.precursor import build_precursor
+from kirigami_cli.io.target_file import load_target
+
+SAMPLES = 32
+BUDGET = {"nodes": 2, "max_evaluations": 8}
+
+
+@pytest.fixture(scope="module")
+def setup():
+    target = load_target(DESIGNS / "vase.toml")
+    mp = affine_mapping(target)
+    sheet = target.sheet
+    kwargs = {
+        "youngs_modulus": sheet.material.youngs_modulus,
+        "poisson": sheet.material.poisson,
+        "thickness": sheet.thickness,
+        "boundary_samples": SAMPLES,
+    }
+
+    def build(outline, slit_x=None):
+        return build_precursor(
+            outline,
+            ribbon_width=sheet.ribbon_width,
+            cut_width=sheet.cut_width,
+            boundary_width=sheet.boundary_width,
+            min_slit_length=4.0 * sheet.ribbon_width,
+            slit_x=slit_x,
+        )
+
+    shape = TargetShape(mp.backbone, upper_half(mp.boundary), mp.m)
+    return shape, mp, build, kwargs
+
+
+@pytest.fixture(scope="module")
+def run(setup):
+    """One recorded refinement: (result, build calls, verify calls)."""
+    shape, mp, build, kwargs = setup
+    builds, verifies = [], []
+
+    def recording_build(outline, slit_x=None):
+        pre = build(outline, slit_x=slit_x)
+        builds.append((np.array(outline), None if slit_x is None else np.array(slit_x), pre))
+        return pre
+
+    def recording_verify(target, precursor, strain, **kw):
+        check = verify(target, precursor, strain, **kw)
+        verifies.append((precursor, strain, check))
+        return check
+
+    with pytest.MonkeyPatch.context() as mpatch:
+        mpatch.setattr(refine_module, "verify", recording_verify)
+        result = refine(shape, mp.outline, mp.eps_re, recording_build, **BUDGET, **kwargs)
+    return result, builds, verifies
+
+
+def _start_score(setup):
+    shape, mp, build, kwargs = setup
+    return verify(shape, build(mp.outline), mp.eps_re, **kwargs).error.score
+
+
+def test_result_is_never_worse_than_its_start_and_history_says_so(setup, run):
+    result, _, _ = run
+    start = _start_score(setup)
+    assert result.history[0] == pytest.approx(start, rel=1e-12)
+    assert result.verification.error.score <= start
+    assert result.history[-1] == pytest.approx(result.verification.error.score, rel=1e-12)
+    # this small budget does improve the vase (10.0 -> 8.8 % at 32 segments)
+    assert len(result.history) == 2 and result.history[1] < result.history[0]
+
+
+def test_evaluations_count_the_candidates_it_solved(run):
+    result, builds, verifies = run
+    candidates = [b for b in builds if b[1] is not None]  # laid with frozen slit positions
+    assert result.evaluations == len(candidates)
+    assert 0 < result.evaluations <= BUDGET["max_evaluations"]
+    # forward solves: the start, one per candidate, and at most one re-check of the
+    # result with its slits laid afresh
+    assert len(builds) - len(candidates) in (1, 2)
+    assert result.evaluations + 1 <= len(verifies) <= result.evaluations + 2
+    # no candidate is solved twice
+    keys = {(c[0].tobytes(), c[1].tobytes()) for c in candidates}
+    assert len(keys) == len(candidates)
+
+
+def test_slits_stay_frozen_relative_to_the_grips_during_the_search(setup, run):
+    _, mp, _, _ = setup
+    _, builds, _ = run
+    start = next(b for b in builds if b[1] is None)[2]
+    x0, x1 = mp.outline[:, 0].min(), mp.outline[:, 0].max()
+    frac = (np.array([s.x for s in start.slits]) - x0) / (x1 - x0)
+    for outline, slit_x, pre in builds:
+        if slit_x is None:
+            continue
+        lo, hi = outline[:, 0].min(), outline[:, 0].max()
+        np.testing.assert_allclose((slit_x - lo) / (hi - lo), frac, rtol=0, atol=1e-12)
+        assert len(pre.slits) == len(start.slits)
+
+
+def test_every_candidate_keeps_the_targets_grip_to_grip_length(setup, run):
+    _, mp, _, _ = setup
+    result, _, verifies = run
+    stretched = (1.0 + mp.eps_re) * np.ptp(mp.outline[:, 0])
+    assert stretched == pytest.approx(60.0, rel=1e-9)  # the vase is 60 mm long
+    for pre, strain, _ in verifies:
+        assert (1.0 + strain) * np.ptp(pre.outline[:, 0]) == pytest.approx(stretched, rel=1e-12)
+    span = np.ptp(result.precursor.outline[:, 0])
+    assert (1.0 + result.strain) * span == pytest.approx(stretched, rel=1e-12)
+    assert result.strain != mp.eps_re  # the strain is one of the searched parameters
+
+
+def test_refined_outline_stays_mirror_symmetric(run):
+    result, _, _ = run
+    ring = result.precursor.outline
+    pts = {(round(float(x), 9), round(float(y), 9)) for x, y in ring}
+    assert pts == {(x, -y if y else y) for x, y in pts}
+
+
+def test_result_re_predicted_from_a_fresh_start_lands_on_the_same_state(setup, run):
+    shape, _, _, kwargs = setup
+    result, _, _ = run
+    fresh = verify(shape, result.precursor, result.strain, **kwargs)
+    assert fresh.error.as_dict() == pytest.approx(result.verification.error.as_dict(), rel=1e-9)
+    assert np.array_equal(fresh.prediction.buckled, result.verification.prediction.buckled)
+    np.testing.assert_allclose(fresh.prediction.state, result.verification.prediction.state)
+
+
+def test_a_search_whose_every_candidate_fails_returns_the_start(setup):
+    shape, mp, build, kwargs = setup
+    calls = []
+
+    def failing_build(outline, slit_x=None):
+        if slit_x is not None:
+            calls.append(slit_x)
+            raise DesignError("no layout")
+        return build(outline)
+
+    result = refine(shape, mp.outline, mp.eps_re, failing_build, **BUDGET, **kwargs)
+    assert result.strain == mp.eps_re
+    np.testing.assert_array_equal(result.precursor.outline, build(mp.outline).outline)
+    assert result.history == (pytest.approx(_start_score(setup), rel=1e-12),)
+    assert result.evaluations == len(calls) >= 1
+
+
+def test_an_unpredictable_start_is_a_design_error(setup):
+    shape, mp, build, kwargs = setup
+    with pytest.raises(DesignError):
+        refine(shape, mp.outline, 5.0, build, **BUDGET, **kwargs)
+
+
+def test_pipeline_optimize_reports_the_refinement(monkeypatch):
+    """`--method optimize` is refine's result: eta_x follows its strain, notes its history."""
+    calls = []
+
+    def small(*args, **kwargs):
+        kwargs.update(BUDGET)
+        got = refine(*args, **kwargs)
+        calls.append(got)
+        return got
+
+    monkeypatch.setattr(refine_module, "refine", small)
+    if hasattr(pipeline, "refine"):  # in case the pipeline imports it at module level
+        monkeypatch.setattr(pipeline, "refine", small)
+    design = make_design(
+        load_target(DESIGNS / "vase.toml"), Options(method="optimize", boundary_samples=SAMPLES)
+    )
+    (got,) = calls
+    assert design.mapping.method == design.report["method"] == "optimize"
+    assert design.mapping.eps_re == got.strain
+    assert design.mapping.eta_x == pytest.approx(1.0 / (1.0 + got.strain), rel=1e-15)
+    np.testing.assert_array_equal(design.precursor.outline, got.precursor.outline)
+    assert design.verification is got.verification
+    assert design.notes[0] == (
+        f"refined in {got.evaluations} forward solves: max backbone deviation "
+        + " -> ".join(f"{h:.2f}" for h in got.history)
+        + " % of length"
+    )
