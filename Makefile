@@ -34,6 +34,7 @@ test: $(STAMP)
 lint: $(STAMP)
 	$(BIN)/ruff check kirigami_cli tests bench
 	$(BIN)/ruff format --check kirigami_cli tests bench
+	$(BIN)/mypy
 
 format: $(STAMP)
 	$(BIN)/ruff format kirigami_cli tests bench

@@ -34,6 +34,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 import bench_elastica  # noqa: E402
 
+from kirigami_cli.defaults import BOUNDARY_SAMPLES
 from kirigami_cli.design.pipeline import make_design  # noqa: E402
 from kirigami_cli.design.verify import TargetShape, compare  # noqa: E402
 from kirigami_cli.geometry.outline import upper_half  # noqa: E402
@@ -109,7 +110,7 @@ def main() -> None:
     print(
         f"2. strain sweep, circle of diameter {size:.1f} mm, {len(pre.ribbons)} ribbons, "
         f"{len(STRAINS)} strains {STRAINS[0]:.2f}..{STRAINS[-1]:.2f}, "
-        f"{forward.DEFAULT_BOUNDARY_SAMPLES} boundary segments per half"
+        f"{BOUNDARY_SAMPLES} boundary segments per half"
     )
 
     def energy():
@@ -163,8 +164,8 @@ def end_edges() -> None:
             )
     for kind in ("square", "biconcave"):
         pre = forward.basic_precursor(kind)
-        reach = boundary.reference(pre, forward.DEFAULT_BOUNDARY_SAMPLES, True).max_strain()
-        old = boundary.reference(pre, forward.DEFAULT_BOUNDARY_SAMPLES, False).max_strain()
+        reach = boundary.reference(pre, BOUNDARY_SAMPLES, True).max_strain()
+        old = boundary.reference(pre, BOUNDARY_SAMPLES, False).max_strain()
         print(
             f"   {kind:9s} reachable strain: {reach:.4f} with end-edge ribbons, "
             f"{old:.4f} with end_edges='boundary'"

@@ -35,7 +35,8 @@ MAX_MAX_ERROR = 1000.0
 MAX_STRAIN = 10.0
 MAX_SWEEP = 1000
 
-#: Boundary segments per half of the forward model that ``predict`` accepts.
+#: Boundary segments per half of the forward model that ``predict`` accepts; the
+#: energy model's solver works on dense matrices of this size, O(N^3) a step.
 MIN_BOUNDARY_SAMPLES = 8
 MAX_BOUNDARY_SAMPLES = 1024
 
@@ -43,3 +44,38 @@ MAX_BOUNDARY_SAMPLES = 1024
 #: megapixels).
 MIN_DPI = 10
 MAX_DPI = 1200
+
+#: Coordinates farther than this from the origin are refused (mm): the size
+#: limit of a sheet (``MAX_SIZE``, 1.5 m) a thousand times over, so that
+#: a drawing in mm read as metres is still read (and warned about), while the
+#: coordinates keep a resolution far below :data:`JOIN_TOL_DXF`.
+MAX_COORD = 1000.0 * MAX_SIZE
+
+#: Blocks inserted in blocks are exploded down to this depth.
+MAX_BLOCK_DEPTH = 16
+
+#: Most entities a drawing may have, counting each copy a block insert makes:
+#: a 64 MiB DXF holds about 400,000 LINEs; block references must not multiply
+#: that without bound.
+MAX_ENTITIES = 500_000
+
+#: A sheet whose longest side (mm, after unit conversion) is outside this range
+#: is probably read in the wrong units: a warning says so.
+PLAUSIBLE_SIZE = (2.0, 2000.0)
+
+#: Size limits of input files, bytes. A target is a few kB; a CSV curve of 10^5
+#: points is ~3 MB; a DXF of 50,000 slits is ~8 MB.
+MAX_TARGET_BYTES = 1 << 20
+
+MAX_CSV_BYTES = 16 << 20
+
+MAX_REPORT_BYTES = 4 << 20
+
+MAX_DXF_BYTES = 64 << 20
+
+#: Longest name, in characters and in UTF-8 bytes: output files add at most
+#: ``-front.csv`` and the temporary ``.NAME-front.csv.XXXXXXXX.tmp`` must stay
+#: within the 255-byte file-name limit of common filesystems.
+MAX_NAME_CHARS = 120
+
+MAX_NAME_BYTES = 200

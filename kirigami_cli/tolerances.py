@@ -3,7 +3,7 @@
 Lengths in mm.
 """
 
-from kirigami_cli.limits import MAX_SLITS  # noqa: F401  (a limit; read here by geometry.precursor)
+import math
 
 #: Consecutive curve segments must join within this distance (mm); smaller gaps are
 #: closed by starting each segment where the last one ended. Loose enough for
@@ -54,3 +54,44 @@ FAB_TOL = 1e-3
 
 #: Grip-tab material added beside a tapering end is reported above this area (mm^2).
 ADDED_AREA_TOL = 1e-2
+
+#: Smallest ribbon chord / length the design accepts: below it the ribbon's ends
+#: nearly touch (rho = 0 at m = 0.8261) and the loops of neighbouring ribbons collide.
+MIN_CHORD_RATIO = 0.1
+
+#: A fitted geodesic may miss the given cross-section by at most this fraction of
+#: its chord; beyond, straight ribbons cannot make the shape. (A semicircle, the
+#: round cross-section of the paper's droplet and vase, is missed by 3.1 %; the tent
+#: of a standing cone with h/c = 1/2 by 4.6 %.)
+MAX_FIT_RESIDUAL = 0.04
+
+#: Curves are flattened to polylines within this chordal deviation (mm).
+FLATTEN_TOL = 0.005
+
+#: Open pieces whose end points are closer than this join into one chain (mm);
+#: CAD exports often round coordinates to 1e-4..1e-3 mm.
+JOIN_TOL_DXF = 1e-3
+
+#: Slits whose directions differ by more than this (rad) are not parallel.
+PARALLEL_TOL = math.radians(0.05)
+
+#: A closed piece is a slot (a slit with width) if it is this many times longer
+#: than wide and fills its minimum rotated rectangle to within the area of
+#: rounded ends.
+SLOT_ASPECT = 4.0
+
+#: A ribbon counts as buckled iff its chord is shorter than its length by more
+#: than this relative amount (below it the elastica is flat to ~1e-4 of l in
+#: apex height, and the solver's constraint tolerance is ~1e-12).
+BUCKLED_RTOL = 1e-8
+
+#: |K| R^2 (R = X_span / 2) below this counts as zero Gaussian curvature (a
+#: cylinder): the geometric-mean radius of curvature is then above ~3.2 R, where
+#: a sphere of the sheet's size has |K| R^2 = 1.
+K_ZERO_TOL = 0.1
+
+#: An end edge may lean from the Y direction by this slope (dx/dy) and still count
+#: as perpendicular to X: hand-drawn or rotated DXF outlines carry such noise
+#: (0.02 mm over a 20 mm edge), while a round end within it would need a radius
+#: of curvature above ``w_b / (2 * slope)`` along the whole edge, i.e. be flat.
+END_EDGE_SLOPE = 1e-3

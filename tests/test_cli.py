@@ -166,6 +166,9 @@ def test_choices_are_the_librarys():
     assert tuple(_option(predict, "model").type.choices) == defaults.MODELS
 
 
-def test_the_forward_models_default_resolution_is_the_shared_one():
-    # mechanics keeps its own name for it; the two must not drift apart
-    assert forward.DEFAULT_BOUNDARY_SAMPLES == defaults.BOUNDARY_SAMPLES
+def test_the_forward_model_uses_the_shared_resolution():
+    import inspect
+
+    assert inspect.signature(forward.predict).parameters["boundary_samples"].default == (
+        defaults.BOUNDARY_SAMPLES
+    )

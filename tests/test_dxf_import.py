@@ -12,8 +12,10 @@ import numpy as np
 import pytest
 
 from kirigami_cli.errors import InputError
-from kirigami_cli.io.dxf_import import JOIN_TOL_DXF, read_dxf_sheet, read_precursor_dxf
+from kirigami_cli.io.dxf_import import read_dxf_sheet, read_precursor_dxf
+from kirigami_cli.limits import MAX_BLOCK_DEPTH
 from kirigami_cli.mechanics import forward
+from kirigami_cli.tolerances import JOIN_TOL_DXF
 
 
 @pytest.fixture(scope="module")
@@ -485,7 +487,6 @@ def _chain_of_blocks(depth):
 
 
 def test_blocks_nested_deeper_than_the_limit():
-    from kirigami_cli.io.dxf_entities import MAX_BLOCK_DEPTH
 
     assert len(read_precursor_dxf(_sheet(_chain_of_blocks(MAX_BLOCK_DEPTH))).slits) == 6
     _one_line_error(

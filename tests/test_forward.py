@@ -14,6 +14,7 @@ import pytest
 from conftest import DESIGNS
 from shapely.geometry import LineString
 
+from kirigami_cli.defaults import BOUNDARY_SAMPLES
 from kirigami_cli.design.pipeline import make_design
 from kirigami_cli.design.verify import TargetShape, compare
 from kirigami_cli.errors import DesignError, InputError, KirigamiError
@@ -100,7 +101,7 @@ def test_biconcave_becomes_a_saddle(biconcave, model):
 def test_kinematic_model_shares_one_m_and_keeps_boundary_length(circle):
     p = forward.predict(circle, 0.2, model="kinematic", **SHEET)
     assert np.ptp(p.m) < 1e-14
-    ref = boundary.reference(circle, forward.DEFAULT_BOUNDARY_SAMPLES)
+    ref = boundary.reference(circle, BOUNDARY_SAMPLES)
     ring = np.vstack([p.boundary, p.boundary[:1]])
     length = np.hypot(*np.diff(ring, axis=0).T).sum()
     assert length == pytest.approx(ref.upper.length + ref.lower.length, rel=1e-12)
@@ -158,7 +159,7 @@ def test_critical_strain_separates_flat_and_buckled_centre(biconcave, biconcave_
 
 
 def test_boundary_segments_keep_their_length(circle_energy, circle):
-    ref = boundary.reference(circle, forward.DEFAULT_BOUNDARY_SAMPLES)
+    ref = boundary.reference(circle, BOUNDARY_SAMPLES)
     ring = np.vstack([circle_energy.boundary, circle_energy.boundary[:1]])
     seg = np.hypot(*np.diff(ring, axis=0).T)
     expected = np.concatenate([ref.lower.h, ref.upper.h[::-1]])
@@ -350,7 +351,7 @@ def test_hand_drawn_dxf_end_edges_become_ribbons(angle):
 
 def test_an_end_edge_becomes_a_ribbon_between_its_corners(vase, vase_energy):
     pre = vase.precursor
-    ref = boundary.reference(pre, forward.DEFAULT_BOUNDARY_SAMPLES, end_edge_ribbons=True)
+    ref = boundary.reference(pre, BOUNDARY_SAMPLES, end_edge_ribbons=True)
     n = len(pre.ribbons)
     assert ref.edges == (True, True) and ref.symmetric
     assert ref.n_ribbons == n + 2
@@ -382,14 +383,14 @@ def test_an_end_edge_becomes_a_ribbon_between_its_corners(vase, vase_energy):
     np.testing.assert_allclose(p.length, ref.lengths)
     np.testing.assert_allclose(p.tilt[p.end_edge], 0.5 * np.pi)
     # end_edges="boundary", the default, is the previous model: no end-edge ribbons
-    old = boundary.reference(pre, forward.DEFAULT_BOUNDARY_SAMPLES)
+    old = boundary.reference(pre, BOUNDARY_SAMPLES)
     assert old.n_ribbons == n and not np.any(old.end_edge)
     assert old.upper.points[0, 1] == pytest.approx(0.0, abs=1e-12)
 
 
 def test_kinematic_end_edges_shrink_like_the_ribbons(vase, vase_kinematic):
     p = vase_kinematic
-    ref = boundary.reference(vase.precursor, forward.DEFAULT_BOUNDARY_SAMPLES, True)
+    ref = boundary.reference(vase.precursor, BOUNDARY_SAMPLES, True)
     np.testing.assert_allclose(p.chord, p.boundary_scale * p.length, rtol=1e-12)
     edge = p.end_edge
     np.testing.assert_allclose(
@@ -412,7 +413,7 @@ def test_kinematic_end_edges_shrink_like_the_ribbons(vase, vase_kinematic):
 
 def test_energy_model_invariants_with_end_edges(vase, vase_energy):
     p = vase_energy
-    ref = boundary.reference(vase.precursor, forward.DEFAULT_BOUNDARY_SAMPLES, True)
+    ref = boundary.reference(vase.precursor, BOUNDARY_SAMPLES, True)
     ring = np.vstack([p.boundary, p.boundary[:1]])
     seg = np.hypot(*np.diff(ring, axis=0).T)
     keep = np.setdiff1d(np.arange(seg.size), p.end_edge_segments)

@@ -25,7 +25,8 @@ from hypothesis import strategies as st
 from kirigami_cli.errors import InputError
 from kirigami_cli.io.export import files as files_module
 from kirigami_cli.io.export import write_outputs
-from kirigami_cli.io.inputs import MAX_TARGET_BYTES, check_name, printable, read_bytes
+from kirigami_cli.io.inputs import check_name, printable, read_bytes
+from kirigami_cli.limits import MAX_TARGET_BYTES
 
 ROOT = Path(__file__).resolve().parent.parent
 

@@ -17,13 +17,12 @@ from kirigami_cli.errors import InputError
 from kirigami_cli.geometry.outline import upper_half
 from kirigami_cli.geometry.precursor import Precursor
 from kirigami_cli.io.inputs import (
-    MAX_DXF_BYTES,
-    MAX_REPORT_BYTES,
     check_name,
     check_regular_file,
     read_bytes,
     read_text,
 )
+from kirigami_cli.limits import MAX_DXF_BYTES, MAX_REPORT_BYTES
 from kirigami_cli.mechanics.materials import PRESETS, Material
 from kirigami_cli.validation import check_number
 

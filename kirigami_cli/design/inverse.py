@@ -25,17 +25,7 @@ from kirigami_cli.geometry.curves import polyline_length
 from kirigami_cli.geometry.outline import close_upper_half
 from kirigami_cli.mechanics import elastica
 from kirigami_cli.mechanics.geodesic_fit import GeodesicFit, fit_geodesic
-from kirigami_cli.tolerances import ROOT_RTOL
-
-#: Smallest ribbon chord / length the design accepts: below it the ribbon's ends
-#: nearly touch (rho = 0 at m = 0.8261) and the loops of neighbouring ribbons collide.
-MIN_CHORD_RATIO = 0.1
-
-#: A fitted geodesic may miss the given cross-section by at most this fraction of
-#: its chord; beyond, straight ribbons cannot make the shape. (A semicircle, the
-#: round cross-section of the paper's droplet and vase, is missed by 3.1 %; the tent
-#: of a standing cone with h/c = 1/2 by 4.6 %.)
-MAX_FIT_RESIDUAL = 0.04
+from kirigami_cli.tolerances import MAX_FIT_RESIDUAL, MIN_CHORD_RATIO, ROOT_RTOL
 
 
 @dataclass(frozen=True)

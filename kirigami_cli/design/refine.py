@@ -22,6 +22,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from kirigami_cli.defaults import BOUNDARY_SAMPLES
 from kirigami_cli.design.verify import TargetShape, Verification, verify
 from kirigami_cli.errors import ConvergenceError, DesignError
 from kirigami_cli.geometry.outline import close_upper_half, upper_half
@@ -100,15 +101,25 @@ def refine(
     """
     from scipy.optimize import least_squares
 
-    kwargs = {"youngs_modulus": youngs_modulus, "poisson": poisson, "thickness": thickness}
-    if boundary_samples is not None:
-        kwargs["boundary_samples"] = boundary_samples
+    samples = BOUNDARY_SAMPLES if boundary_samples is None else boundary_samples
+
+    def predicted(precursor: Precursor, eps: float) -> Verification:
+        return verify(
+            target,
+            precursor,
+            eps,
+            youngs_modulus=youngs_modulus,
+            poisson=poisson,
+            thickness=thickness,
+            boundary_samples=samples,
+        )
+
     upper0 = upper_half(outline)
     x0, x1 = float(upper0[0, 0]), float(upper0[-1, 0])
     start = build(outline)
     slit_frac = (np.array([s.x for s in start.slits]) - x0) / (x1 - x0)
     basis = _hats(upper0[:, 0], np.linspace(x0, x1, nodes))
-    first = verify(target, start, strain, **kwargs)
+    first = predicted(start, strain)
     apex = first.predicted_apex()
     stations = np.linspace(apex[0, 0], apex[-1, 0], 3 * len(apex))
     z_target = np.interp(stations, target.backbone[:, 0], target.backbone[:, 1])
@@ -133,7 +144,7 @@ def refine(
             out = None  # the slits cannot be laid on this trial outline
         else:
             try:
-                out = (pre, eps, verify(target, pre, eps, **kwargs))
+                out = (pre, eps, predicted(pre, eps))
             except ConvergenceError:
                 # the forward model did not converge here: score it as a poor trial
                 out = None
@@ -166,7 +177,7 @@ def refine(
     # Lay the slits afresh at the final shape so the cut file follows the sheet's rules.
     final = build(pre.outline)
     if len(final.slits) == len(pre.slits):
-        check_final = verify(target, final, eps, **kwargs)
+        check_final = predicted(final, eps)
         if check_final.error.score <= check.error.score:
             pre, check = final, check_final
     return Refinement(pre, eps, check, (first.error.score, check.error.score), evaluations[0])

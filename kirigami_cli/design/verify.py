@@ -13,6 +13,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from shapely.geometry import Polygon
 
+from kirigami_cli.defaults import BOUNDARY_SAMPLES
 from kirigami_cli.design.metrics import ShapeError, shape_error, target_surface
 from kirigami_cli.geometry.outline import upper_half
 from kirigami_cli.geometry.precursor import Precursor
@@ -86,7 +87,7 @@ def verify(
     poisson: float,
     thickness: float,
     model: str = "energy",
-    boundary_samples: int = forward.DEFAULT_BOUNDARY_SAMPLES,
+    boundary_samples: int = BOUNDARY_SAMPLES,
     start: forward.Prediction | None = None,
 ) -> Verification:
     """Predict ``precursor`` at ``strain`` and measure it against ``target``.

@@ -14,7 +14,8 @@ import shapely
 from shapely.geometry import LineString, Polygon
 
 from kirigami_cli.errors import DesignError, InputError
-from kirigami_cli.tolerances import GEOM_TOL, MAX_SLITS
+from kirigami_cli.limits import MAX_SLITS
+from kirigami_cli.tolerances import GEOM_TOL
 
 
 @dataclass(frozen=True)

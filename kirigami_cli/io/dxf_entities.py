@@ -29,29 +29,9 @@ from pathlib import Path
 import numpy as np
 
 from kirigami_cli.errors import InputError
-from kirigami_cli.io.inputs import MAX_DXF_BYTES, check_regular_file, printable
-from kirigami_cli.limits import MAX_SIZE
-
-#: Curves are flattened to polylines within this chordal deviation (mm).
-FLATTEN_TOL = 0.005
-
-#: Open pieces whose end points are closer than this join into one chain (mm);
-#: CAD exports often round coordinates to 1e-4..1e-3 mm.
-JOIN_TOL_DXF = 1e-3
-
-#: Coordinates farther than this from the origin are refused (mm): the size
-#: limit of a sheet (``target.MAX_SIZE``, 1.5 m) a thousand times over, so that
-#: a drawing in mm read as metres is still read (and warned about), while the
-#: coordinates keep a resolution far below :data:`JOIN_TOL_DXF`.
-MAX_COORD = 1000.0 * MAX_SIZE
-
-#: Blocks inserted in blocks are exploded down to this depth.
-MAX_BLOCK_DEPTH = 16
-
-#: Most entities a drawing may have, counting each copy a block insert makes:
-#: a 64 MiB DXF holds about 400,000 LINEs; block references must not multiply
-#: that without bound.
-MAX_ENTITIES = 500_000
+from kirigami_cli.io.inputs import check_regular_file, printable
+from kirigami_cli.limits import MAX_BLOCK_DEPTH, MAX_COORD, MAX_DXF_BYTES, MAX_ENTITIES
+from kirigami_cli.tolerances import FLATTEN_TOL, JOIN_TOL_DXF
 
 #: ``$INSUNITS`` code: (name, mm per drawing unit).
 INSUNITS = {

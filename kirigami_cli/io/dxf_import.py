@@ -41,9 +41,6 @@ from shapely.geometry.polygon import orient
 from kirigami_cli.errors import InputError
 from kirigami_cli.geometry.precursor import Precursor, Slit
 from kirigami_cli.io.dxf_entities import (
-    FLATTEN_TOL,
-    JOIN_TOL_DXF,
-    MAX_COORD,
     UNIT_NAMES,
     DxfUnits,
     Piece,
@@ -53,6 +50,8 @@ from kirigami_cli.io.dxf_entities import (
     resolve_units,
 )
 from kirigami_cli.io.inputs import printable
+from kirigami_cli.limits import MAX_COORD, PLAUSIBLE_SIZE
+from kirigami_cli.tolerances import FLATTEN_TOL, JOIN_TOL_DXF, PARALLEL_TOL, SLOT_ASPECT
 
 __all__ = [
     "FLATTEN_TOL",
@@ -67,18 +66,6 @@ __all__ = [
     "read_dxf_sheet",
     "read_precursor_dxf",
 ]
-
-#: Slits whose directions differ by more than this (rad) are not parallel.
-PARALLEL_TOL = math.radians(0.05)
-
-#: A closed piece is a slot (a slit with width) if it is this many times longer
-#: than wide and fills its minimum rotated rectangle to within the area of
-#: rounded ends.
-SLOT_ASPECT = 4.0
-
-#: A sheet whose longest side (mm, after unit conversion) is outside this range
-#: is probably read in the wrong units: a warning says so.
-PLAUSIBLE_SIZE = (2.0, 2000.0)
 
 # End-point hash cells: a hair wider than JOIN_TOL_DXF, so that two points within
 # JOIN_TOL_DXF always lie in the same or in neighbouring cells, rounding included

@@ -21,19 +21,7 @@ import unicodedata
 from pathlib import Path
 
 from kirigami_cli.errors import InputError
-
-#: Size limits of input files, bytes. A target is a few kB; a CSV curve of 10^5
-#: points is ~3 MB; a DXF of 50,000 slits is ~8 MB.
-MAX_TARGET_BYTES = 1 << 20
-MAX_CSV_BYTES = 16 << 20
-MAX_REPORT_BYTES = 4 << 20
-MAX_DXF_BYTES = 64 << 20
-
-#: Longest name, in characters and in UTF-8 bytes: output files add at most
-#: ``-front.csv`` and the temporary ``.NAME-front.csv.XXXXXXXX.tmp`` must stay
-#: within the 255-byte file-name limit of common filesystems.
-MAX_NAME_CHARS = 120
-MAX_NAME_BYTES = 200
+from kirigami_cli.limits import MAX_NAME_BYTES, MAX_NAME_CHARS
 
 # Characters Windows refuses in file names, besides the separators.
 _RESERVED = set('<>:"|?*')

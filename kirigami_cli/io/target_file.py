@@ -19,8 +19,16 @@ import numpy as np
 from kirigami_cli.design.target import PrecursorSpec, Sheet, Target
 from kirigami_cli.errors import InputError
 from kirigami_cli.geometry.curves import Arc, CubicBezier, Curve, Line, Polyline, Segment, chain
-from kirigami_cli.io.inputs import MAX_CSV_BYTES, MAX_TARGET_BYTES, check_name, read_text
-from kirigami_cli.limits import MAX_SAMPLES, MAX_SIZE, MAX_SLITS, MAX_THICKNESS, MIN_THICKNESS
+from kirigami_cli.io.inputs import check_name, read_text
+from kirigami_cli.limits import (
+    MAX_CSV_BYTES,
+    MAX_SAMPLES,
+    MAX_SIZE,
+    MAX_SLITS,
+    MAX_TARGET_BYTES,
+    MAX_THICKNESS,
+    MIN_THICKNESS,
+)
 from kirigami_cli.mechanics.materials import PRESETS, Material
 from kirigami_cli.tolerances import (
     CURVE_SAMPLES,

@@ -32,6 +32,7 @@ from shapely.geometry.polygon import orient
 
 from kirigami_cli.errors import DesignError
 from kirigami_cli.geometry.precursor import Precursor
+from kirigami_cli.tolerances import END_EDGE_SLOPE
 
 __all__ = [
     "END_EDGE_MIN_WIDTHS",
@@ -50,12 +51,6 @@ __all__ = [
 #: Points closer than this fraction of the sheet's X-span to the X-extreme count as
 #: part of a grip (a straight end edge is gripped at its midpoint).
 _GRIP_REL_TOL = 1e-7
-
-#: An end edge may lean from the Y direction by this slope (dx/dy) and still count
-#: as perpendicular to X: hand-drawn or rotated DXF outlines carry such noise
-#: (0.02 mm over a 20 mm edge), while a round end within it would need a radius
-#: of curvature above ``w_b / (2 * slope)`` along the whole edge, i.e. be flat.
-END_EDGE_SLOPE = 1e-3
 
 #: A straight end edge becomes an end-edge ribbon only if it is longer than this
 #: many boundary widths (outer outline, corner to corner): shorter, it is mostly

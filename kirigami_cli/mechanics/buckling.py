@@ -17,10 +17,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from kirigami_cli.defaults import BOUNDARY_SAMPLES
 from kirigami_cli.geometry.precursor import Precursor
 from kirigami_cli.mechanics.arguments import check_strain
 from kirigami_cli.mechanics.forward import (
-    DEFAULT_BOUNDARY_SAMPLES,
     DEFAULT_END_EDGES,
     ForwardModel,
 )
@@ -62,7 +62,7 @@ def buckling_sequence(
     youngs_modulus: float,
     poisson: float,
     thickness: float,
-    boundary_samples: int = DEFAULT_BOUNDARY_SAMPLES,
+    boundary_samples: int = BOUNDARY_SAMPLES,
     end_edges: str = DEFAULT_END_EDGES,
 ) -> BucklingSequence:
     """Sweep from 0 to ``strain_max`` and find where each ribbon starts to buckle.

@@ -35,7 +35,9 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from kirigami_cli.defaults import BOUNDARY_SAMPLES
 from kirigami_cli.geometry.precursor import Precursor, build_precursor
+from kirigami_cli.limits import MAX_BOUNDARY_SAMPLES, MIN_BOUNDARY_SAMPLES
 from kirigami_cli.mechanics import (
     boundary,
     boundary_state,
@@ -52,6 +54,7 @@ from kirigami_cli.mechanics.arguments import (
     check_positive_number,
     check_strain,
 )
+from kirigami_cli.tolerances import BUCKLED_RTOL, K_ZERO_TOL
 
 __all__ = [
     "PAPER_SHEET",
@@ -77,22 +80,6 @@ END_EDGE_MODES = ("ribbon", "boundary")
 #: energy model the end edges of a design end up as taut ties anyway
 #: (docs/forward-model.md, section 3).
 DEFAULT_END_EDGES = "boundary"
-
-#: Default number of boundary segments per half (upper / lower) of the boundary.
-DEFAULT_BOUNDARY_SAMPLES = 128
-
-#: The energy model's SLSQP works on dense matrices of this size: O(N^3) a step.
-MAX_BOUNDARY_SAMPLES = 1024
-
-#: A ribbon counts as buckled iff its chord is shorter than its length by more
-#: than this relative amount (below it the elastica is flat to ~1e-4 of l in
-#: apex height, and the solver's constraint tolerance is ~1e-12).
-BUCKLED_RTOL = 1e-8
-
-#: |K| R^2 (R = X_span / 2) below this counts as zero Gaussian curvature (a
-#: cylinder): the geometric-mean radius of curvature is then above ~3.2 R, where
-#: a sphere of the sheet's size has |K| R^2 = 1.
-K_ZERO_TOL = 0.1
 
 #: The paper's sheet: PET, E = 3.5 GPa, nu = 0.38, t = 127 um (Hong et al. 2022).
 PAPER_SHEET = {"youngs_modulus": 3500.0, "poisson": 0.38, "thickness": 0.127}
@@ -392,7 +379,7 @@ def _check_inputs(model, youngs_modulus, poisson, thickness, boundary_samples, e
     check_positive_number(youngs_modulus, "youngs_modulus")
     check_positive_number(thickness, "thickness")
     check_poisson(poisson)
-    check_count(boundary_samples, 8, MAX_BOUNDARY_SAMPLES, "boundary_samples")
+    check_count(boundary_samples, MIN_BOUNDARY_SAMPLES, MAX_BOUNDARY_SAMPLES, "boundary_samples")
 
 
 class ForwardModel:
@@ -503,7 +490,7 @@ def predict(
     youngs_modulus: float,
     poisson: float,
     thickness: float,
-    boundary_samples: int = DEFAULT_BOUNDARY_SAMPLES,
+    boundary_samples: int = BOUNDARY_SAMPLES,
     end_edges: str = DEFAULT_END_EDGES,
     start: Prediction | None = None,
 ) -> Prediction:
@@ -563,7 +550,7 @@ def sweep(
     youngs_modulus: float,
     poisson: float,
     thickness: float,
-    boundary_samples: int = DEFAULT_BOUNDARY_SAMPLES,
+    boundary_samples: int = BOUNDARY_SAMPLES,
     end_edges: str = DEFAULT_END_EDGES,
 ) -> tuple[Prediction, ...]:
     """Predictions along a strain path, each step continued from the previous one.
