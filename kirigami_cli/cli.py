@@ -39,12 +39,15 @@ def _choose(value: str, allowed: tuple[str, ...]) -> tuple[str, ...]:
 
 
 @contextmanager
-def _as_options(*params: str) -> Iterator[None]:
+def _as_options(*params: str, **renamed: str) -> Iterator[None]:
     """Name the command-line option, not the library parameter, in an InputError
-    about one of ``params`` (``kerf: ...`` is shown as ``--kerf: ...``)."""
+    about one of ``params`` (``kerf: ...`` is shown as ``--kerf: ...``) or of
+    ``renamed`` (parameter=option, for options named otherwise)."""
     try:
         yield
     except InputError as exc:
+        if exc.field in renamed:
+            raise InputError(exc.message, field=renamed[exc.field]) from None
         if exc.field not in params:
             raise
         raise InputError(exc.message, field=_flag(exc.field)) from None
@@ -413,17 +416,18 @@ def predict(
     for name, value in widths.items():
         check_optional(value, _flag(name), hi=MAX_SIZE)
     strains = _strains(strain_text) if strain_text is not None else None
-    run = run_prediction(
-        source,
-        strains,
-        model=model,
-        material=material,
-        thickness=thickness,
-        sheet_overrides=widths,
-        boundary_samples=boundary_samples,
-        buckling=buckling,
-        dxf_units=dxf_units,
-    )
+    with _as_options("strain", "material", units="--dxf-units"):
+        run = run_prediction(
+            source,
+            strains,
+            model=model,
+            material=material,
+            thickness=thickness,
+            sheet_overrides=widths,
+            boundary_samples=boundary_samples,
+            buckling=buckling,
+            dxf_units=dxf_units,
+        )
     files = run.files(output_dir, chosen)
     write_outputs(files)
     _print_run(run, files, quiet)

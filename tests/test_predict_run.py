@@ -252,7 +252,7 @@ def test_overstrain_is_warned_at_the_worst_strain(thickness, expected):
 
 
 def test_a_dxf_needs_a_strain_and_reports_its_units(circle_dxf):
-    with pytest.raises(InputError, match=r"^--strain: a DXF has no design strain: give one"):
+    with pytest.raises(InputError, match=r"^strain: a DXF has no design strain: give one"):
         run_prediction(circle_dxf, None, **FAST)
     run = run_prediction(circle_dxf, [0.2], model="kinematic", **FAST)
     assert run.source.name == "hand-cut" and run.source.design_strain is None

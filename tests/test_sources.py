@@ -174,7 +174,7 @@ def test_bare_dxf_gets_the_default_material_and_no_strain(report_copy):
     pdms = load_source(bare, material="PDMS")
     assert pdms.material == PRESETS["PDMS"] and pdms.thickness == PRESETS["PDMS"].default_thickness
     assert load_source(bare, material="pet", thickness=0.2).thickness == 0.2
-    with pytest.raises(InputError, match=r"^--material: unknown material 'steel'"):
+    with pytest.raises(InputError, match=r"^material: unknown material 'steel'"):
         load_source(bare, material="steel")
 
 

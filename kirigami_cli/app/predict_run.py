@@ -215,7 +215,7 @@ def run_prediction(
     )
     if strains is None:
         if src.design_strain is None:
-            raise InputError("a DXF has no design strain: give one", field="--strain")
+            raise InputError("a DXF has no design strain: give one", field="strain")
         strains = [src.design_strain]
     kwargs: dict[str, Any] = {
         "model": model,

@@ -128,7 +128,7 @@ def load_source(
         from kirigami_cli.io.dxf_import import read_dxf_sheet
 
         check_regular_file(path, what="DXF file", limit=MAX_DXF_BYTES)
-        mat = _material(material, PRESETS["PET"], "--material")
+        mat = _material(material, PRESETS["PET"], "material")
         sheet = read_dxf_sheet(
             path,
             ribbon_width=overrides.get("ribbon_width"),
@@ -194,7 +194,7 @@ def _from_report(path: Path, overrides: dict, material, thickness) -> Source:
     if nu >= 0.5:  # as a target's material: the forward model needs nu < 0.5
         raise InputError(f"must be < 0.5, not {nu:g}", field=f"{path.name}: sheet.poisson")
     if material is not None:
-        mat = _material(material, mat, "--material")
+        mat = _material(material, mat, "material")
     widths.update({k: v for k, v in overrides.items() if v is not None})
     dxf = path.with_name(path.stem + ".dxf")
     if not dxf.exists():
