@@ -11,7 +11,7 @@ DESIGNS  := $(wildcard designs/*.toml)
 OUTPUTS  := $(patsubst designs/%.toml,$(OUT)/%.json,$(DESIGNS))
 SOURCES  := $(shell find kirigami_cli -name '*.py')
 
-.PHONY: demo designs test lint format bench clean speed-accuracy fig3 golden
+.PHONY: demo designs test stress lint format bench clean speed-accuracy fig3 golden
 
 demo: designs
 
@@ -30,6 +30,12 @@ $(OUT)/%.json $(OUT)/%.dxf $(OUT)/%.svg $(OUT)/%.png: designs/%.toml $(SOURCES) 
 
 test: $(STAMP)
 	$(BIN)/python -m pytest
+
+# The property tests with many more examples (minutes): mutated targets through
+# the library and the command, and interrupted writes at random moments.
+stress: $(STAMP)
+	KIRIGAMI_FUZZ_EXAMPLES=1000 KIRIGAMI_SIGNAL_EXAMPLES=100 $(BIN)/python -m pytest \
+		tests/test_fuzz.py tests/test_hostile.py -k "mutated or interrupted"
 
 lint: $(STAMP)
 	$(BIN)/ruff check kirigami_cli tests bench

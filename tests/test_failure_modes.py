@@ -37,7 +37,8 @@ def test_local_isometry_refused_at_the_round_tip_and_auto_moves_on():
 
 def test_auto_reports_why_local_was_skipped():
     design = make_design(
-        load_target(DESIGNS / "droplet.toml"), Options(method="auto", tolerance=5.0)
+        load_target(DESIGNS / "droplet.toml"),
+        Options(method="auto", tolerance=5.0, boundary_samples=48),
     )
     tried = {t["method"]: t for t in design.report["methods_tried"]}
     assert "local isometry infeasible" in tried["local"]["refused"]

@@ -45,7 +45,7 @@ BASES = {
 
 _EXPLORE = os.environ.get("KIRIGAMI_FUZZ_EXAMPLES")
 FUZZ = settings(
-    max_examples=int(_EXPLORE) if _EXPLORE else 150,
+    max_examples=int(_EXPLORE) if _EXPLORE else 60,
     derandomize=not _EXPLORE,
     deadline=None,
     suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large],
@@ -260,7 +260,7 @@ def _assert_clean_exit(code, stderr, out_dir):
 
 
 @settings(
-    max_examples=int(_EXPLORE) // 10 if _EXPLORE else 25,
+    max_examples=int(_EXPLORE) // 10 if _EXPLORE else 10,
     derandomize=not _EXPLORE,
     deadline=None,
     suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large],

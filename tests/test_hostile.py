@@ -328,7 +328,16 @@ def test_an_inf_coordinate_is_one_line_without_warnings(tmp_path):
 # -- all-or-nothing writes ---------------------------------------------------------
 
 
-def test_a_sigint_during_the_commit_is_delivered_after_it(tmp_path, monkeypatch):
+@pytest.fixture
+def sigint_raises():
+    """SIGINT raising KeyboardInterrupt, as in a terminal: a shell starts background
+    jobs (and so, often, CI runs) with SIGINT ignored."""
+    previous = signal.signal(signal.SIGINT, signal.default_int_handler)
+    yield
+    signal.signal(signal.SIGINT, previous)
+
+
+def test_a_sigint_during_the_commit_is_delivered_after_it(tmp_path, monkeypatch, sigint_raises):
     """SIGINT between two renames once left a new DXF beside the old JSON."""
     paths = [tmp_path / f"set.{ext}" for ext in ("dxf", "svg", "json")]
     for p in paths:
@@ -411,9 +420,12 @@ _WRITER = textwrap.dedent(
     """
     import sys
     from pathlib import Path
+    import signal
     from kirigami_cli.cli import _handle_termination
     from kirigami_cli.io.export.files import write_outputs
 
+    # as in a terminal, even when the tests run as a background job (SIGINT ignored)
+    signal.signal(signal.SIGINT, signal.default_int_handler)
     _handle_termination()
     directory = Path(sys.argv[1])
     files = {directory / f"set{k}.bin": bytes([65 + k]) * (4 << 20) for k in range(6)}
@@ -424,10 +436,14 @@ _WRITER = textwrap.dedent(
 )
 
 
+#: Interruptions tried by the property test (``make stress`` tries many more).
+SIGNAL_EXAMPLES = int(os.environ.get("KIRIGAMI_SIGNAL_EXAMPLES", "6"))
+
+
 @settings(
-    max_examples=16,
+    max_examples=SIGNAL_EXAMPLES,
     deadline=None,
-    derandomize=True,
+    derandomize="KIRIGAMI_SIGNAL_EXAMPLES" not in os.environ,
     suppress_health_check=[HealthCheck.function_scoped_fixture],
 )
 @given(
@@ -466,7 +482,7 @@ def test_sigterm_through_the_command_is_one_line(tmp_path):
         stderr=subprocess.PIPE,
         text=True,
     ) as proc:
-        time.sleep(1.5)  # inside the design, long before any file is written
+        time.sleep(0.8)  # inside the design, long before any file is written
         proc.send_signal(signal.SIGTERM)
         _, err = proc.communicate(timeout=60)
     assert proc.returncode == 143, err
