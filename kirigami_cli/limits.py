@@ -66,16 +66,13 @@ PLAUSIBLE_SIZE = (2.0, 2000.0)
 #: Size limits of input files, bytes. A target is a few kB; a CSV curve of 10^5
 #: points is ~3 MB; a DXF of 50,000 slits is ~8 MB.
 MAX_TARGET_BYTES = 1 << 20
-
 MAX_CSV_BYTES = 16 << 20
-
 MAX_REPORT_BYTES = 4 << 20
-
 MAX_DXF_BYTES = 64 << 20
 
 #: Longest name, in characters and in UTF-8 bytes: output files add at most
-#: ``-front.csv`` and the temporary ``.NAME-front.csv.XXXXXXXX.tmp`` must stay
-#: within the 255-byte file-name limit of common filesystems.
+#: ``-front.csv``, and their temporaries (a dot, the file name, a dot, eight
+#: random characters, ``.tmp``) must stay within the 255-byte file-name limit of
+#: common filesystems.
 MAX_NAME_CHARS = 120
-
 MAX_NAME_BYTES = 200

@@ -101,21 +101,32 @@ def test_no_import_cycle():
     # a package imports its own modules through __init__ only by re-export: ignore parents
     for name in graph:
         graph[name] = {m for m in graph[name] if not name.startswith(m + ".")}
+    assert find_cycles(graph) == []
+
+
+def find_cycles(graph: dict[str, set[str]]) -> list[list[str]]:
+    """Every import cycle a depth-first search meets, each as a closed path."""
     state: dict[str, int] = {}
+    cycles: list[list[str]] = []
 
     def visit(node: str, stack: list[str]) -> None:
         state[node] = 1
         for nxt in sorted(graph[node]):
             if state.get(nxt) == 1:
-                cycle = stack[stack.index(nxt) :] + [nxt]
-                raise AssertionError("import cycle: " + " -> ".join(cycle))
-            if nxt not in state:
+                cycles.append(stack[stack.index(nxt) :] + [nxt])
+            elif nxt not in state:
                 visit(nxt, [*stack, nxt])
         state[node] = 2
 
     for name in sorted(graph):
         if name not in state:
             visit(name, [name])
+    return cycles
+
+
+def test_the_cycle_finder_finds_a_cycle():
+    graph = {"a": {"b"}, "b": {"c"}, "c": {"a"}, "d": {"a"}}
+    assert find_cycles(graph) == [["a", "b", "c", "a"]]
 
 
 def test_the_layer_rules_catch_a_violation(tmp_path):

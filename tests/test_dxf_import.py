@@ -346,7 +346,7 @@ def _sheet(extra=None, *, units=4, setup=None):
     return buf.getvalue()
 
 
-def _one_line_error(source, match, **kwargs):
+def assert_one_line_error(source, match, **kwargs):
     with pytest.raises(InputError, match=match) as info:
         read_dxf_sheet(source, **kwargs)
     assert "\n" not in str(info.value) and "\r" not in str(info.value)
@@ -356,9 +356,9 @@ def _one_line_error(source, match, **kwargs):
 def test_the_same_line_drawn_twice():
     """Two copies once joined into a closed 'chain' of two points: a shapely ValueError."""
     text = _sheet(lambda doc, msp: msp.add_line((26, 2), (26, 18)))
-    _one_line_error(text, r"^LINE #\w+ and LINE #\w+ are the same line drawn twice")
+    assert_one_line_error(text, r"^LINE #\w+ and LINE #\w+ are the same line drawn twice")
     text = _sheet(lambda doc, msp: [msp.add_line((26, 18), (26, 2)) for _ in range(2)])
-    _one_line_error(text, r"^slits LINE #\w+ and LINE #\w+ are the same slit drawn twice")
+    assert_one_line_error(text, r"^slits LINE #\w+ and LINE #\w+ are the same slit drawn twice")
 
 
 def test_the_same_slot_drawn_twice():
@@ -366,12 +366,12 @@ def test_the_same_slot_drawn_twice():
         for _ in range(2):
             msp.add_lwpolyline([(31.9, 2), (32.1, 2), (32.1, 18), (31.9, 18)], close=True)
 
-    _one_line_error(_sheet(slots), r"LWPOLYLINE #\w+ and LWPOLYLINE #\w+ are the same slit")
+    assert_one_line_error(_sheet(slots), r"LWPOLYLINE #\w+ and LWPOLYLINE #\w+ are the same slit")
 
 
 def test_a_point_is_not_a_slit():
     text = _sheet(lambda doc, msp: msp.add_line((30, 5), (30.0002, 5)))
-    _one_line_error(text, r"^LINE #\w+ is a point, not a slit")
+    assert_one_line_error(text, r"^LINE #\w+ is a point, not a slit")
 
 
 def _header_cuts():
@@ -389,7 +389,7 @@ def test_a_dxf_cut_short_inside_its_header(tmp_path, as_file):
         if as_file:
             source = tmp_path / f"cut{cut}.dxf"
             source.write_text(text[:cut], encoding="utf-8")
-        _one_line_error(source, "cannot read DXF .*not a valid or complete DXF file")
+        assert_one_line_error(source, "cannot read DXF .*not a valid or complete DXF file")
 
 
 @pytest.mark.parametrize(
@@ -398,30 +398,30 @@ def test_a_dxf_cut_short_inside_its_header(tmp_path, as_file):
 def test_binary_garbage(tmp_path, data):
     path = tmp_path / "garbage.dxf"
     path.write_bytes(data)
-    _one_line_error(path, f"^cannot read DXF file {path}: not a valid or complete DXF file")
-    _one_line_error(data, "^cannot read DXF text: not a valid or complete DXF file")
+    assert_one_line_error(path, f"^cannot read DXF file {path}: not a valid or complete DXF file")
+    assert_one_line_error(data, "^cannot read DXF text: not a valid or complete DXF file")
 
 
 def test_empty_inputs(tmp_path):
     path = tmp_path / "empty.dxf"
     path.write_bytes(b"")
-    _one_line_error(path, f"^cannot read DXF file {path}: the file is empty$")
+    assert_one_line_error(path, f"^cannot read DXF file {path}: the file is empty$")
     for empty in ("", b"", "  \n"):
-        _one_line_error(empty, "^cannot read DXF: the DXF text is empty$")
+        assert_one_line_error(empty, "^cannot read DXF: the DXF text is empty$")
 
 
 def test_text_beyond_the_size_limit(monkeypatch):
     from kirigami_cli.io import dxf_entities
 
     monkeypatch.setattr(dxf_entities, "MAX_DXF_BYTES", 1000)
-    _one_line_error(_sheet(), r"^cannot read DXF: the DXF text is 0\.\d MiB; the limit is")
+    assert_one_line_error(_sheet(), r"^cannot read DXF: the DXF text is 0\.\d MiB; the limit is")
 
 
 def test_a_directory_and_a_fifo_are_refused_before_ezdxf_opens_them(tmp_path):
-    _one_line_error(tmp_path, "^cannot read DXF file .*: it is a directory")
+    assert_one_line_error(tmp_path, "^cannot read DXF file .*: it is a directory")
     fifo = tmp_path / "pipe.dxf"
     os.mkfifo(fifo)
-    _one_line_error(fifo, r"^cannot read DXF file .*: not a regular file \(a FIFO\)")
+    assert_one_line_error(fifo, r"^cannot read DXF file .*: not a regular file \(a FIFO\)")
 
 
 def test_what_ezdxf_repairs_is_a_warning_not_a_line_on_stderr(capfd):
@@ -471,7 +471,7 @@ def test_an_entity_in_a_nested_block_is_named_with_its_block():
         doc.blocks.new("OUTER").add_blockref("INNER", (0, 0))
         msp.add_blockref("OUTER", (30, 0))
 
-    _one_line_error(
+    assert_one_line_error(
         _sheet(crooked), r"LINE #\w+ of block 'INNER' \(INSERT #\w+\) is at 3\.\d+ deg to LINE #"
     )
 
@@ -489,7 +489,7 @@ def _chain_of_blocks(depth):
 def test_blocks_nested_deeper_than_the_limit():
 
     assert len(read_precursor_dxf(_sheet(_chain_of_blocks(MAX_BLOCK_DEPTH))).slits) == 6
-    _one_line_error(
+    assert_one_line_error(
         _sheet(_chain_of_blocks(MAX_BLOCK_DEPTH + 1)),
         rf"^blocks are nested more than {MAX_BLOCK_DEPTH} deep \(at INSERT #\w+ of block 'B1'",
     )
@@ -503,14 +503,16 @@ def test_a_block_that_inserts_itself():
         b.add_blockref("A", (1, 0))
         msp.add_blockref("A", (30, 0))
 
-    _one_line_error(_sheet(loop), r"^block 'A' inserts itself \(A -> B -> A, at INSERT #")
+    assert_one_line_error(_sheet(loop), r"^block 'A' inserts itself \(A -> B -> A, at INSERT #")
 
 
 def test_a_missing_block_and_a_huge_minsert():
     def missing(doc, msp):
         msp.add_blockref("NOPE", (0, 0))
 
-    _one_line_error(_sheet(missing), r"^INSERT #\w+ inserts block 'NOPE', which the DXF does not")
+    assert_one_line_error(
+        _sheet(missing), r"^INSERT #\w+ inserts block 'NOPE', which the DXF does not"
+    )
 
     def huge(doc, msp):
         doc.blocks.new("EMPTY")
@@ -518,7 +520,9 @@ def test_a_missing_block_and_a_huge_minsert():
         ref.dxf.row_count, ref.dxf.row_spacing = 100_000, 1.0
         ref.dxf.column_count, ref.dxf.column_spacing = 100_000, 1.0
 
-    _one_line_error(_sheet(huge), r"^INSERT #\w+ makes 10,000,000,000 copies of block 'EMPTY'$")
+    assert_one_line_error(
+        _sheet(huge), r"^INSERT #\w+ makes 10,000,000,000 copies of block 'EMPTY'$"
+    )
 
 
 def test_blocks_that_multiply_beyond_the_entity_limit(monkeypatch):
@@ -534,7 +538,7 @@ def test_blocks_that_multiply_beyond_the_entity_limit(monkeypatch):
                 block.add_blockref(f"F{k - 1}", (0, 0))
         msp.add_blockref("F4", (30, 0))
 
-    _one_line_error(_sheet(fan_out), r"^the DXF has more than 1,000 entities, counting each")
+    assert_one_line_error(_sheet(fan_out), r"^the DXF has more than 1,000 entities, counting each")
 
 
 # -- coordinates -----------------------------------------------------------------------
@@ -547,12 +551,16 @@ def test_huge_coordinates_are_refused_naming_entity_and_value():
     def far(doc, msp):
         handles.append(msp.add_line((1e12, 2), (1e12, 18)).dxf.handle)
 
-    message = _one_line_error(_sheet(far), rf"^LINE #{handles[0]} has the coordinate 1e\+12 mm")
+    message = assert_one_line_error(
+        _sheet(far), rf"^LINE #{handles[0]} has the coordinate 1e\+12 mm"
+    )
     assert "1.5e+06 mm" in message
     text = _sheet(lambda doc, msp: msp.add_circle((20, 10), 1e300))
-    _one_line_error(text, r"^CIRCLE #\w+ has the radius 1e\+300 mm, beyond the")
+    assert_one_line_error(text, r"^CIRCLE #\w+ has the radius 1e\+300 mm, beyond the")
     inches = _sheet(lambda doc, msp: msp.add_line((1e6, 2), (1e6, 18)), units=1)
-    _one_line_error(inches, r"has the coordinate 1e\+06 in \(2\.54e\+07 mm\).*not in in, give")
+    assert_one_line_error(
+        inches, r"has the coordinate 1e\+06 in \(2\.54e\+07 mm\).*not in in, give"
+    )
 
 
 @pytest.mark.parametrize("value", [math.inf, -math.inf, math.nan])
@@ -567,12 +575,12 @@ def test_non_finite_numbers_are_refused_naming_the_entity(value):
         r"LWPOLYLINE #\w+ has a coordinate": lambda d, m: m.add_lwpolyline([(1, 1), (value, 2)]),
     }
     for match, extra in cases.items():
-        _one_line_error(_sheet(extra), f"^{match} that is not a finite number")
+        assert_one_line_error(_sheet(extra), f"^{match} that is not a finite number")
 
 
 def test_a_bulge_that_overflows():
     text = _sheet(lambda doc, msp: msp.add_lwpolyline([(1, 1, 0, 0, 1e200), (3, 2)]))
-    _one_line_error(text, r"^LWPOLYLINE #\w+ has values too large to draw")
+    assert_one_line_error(text, r"^LWPOLYLINE #\w+ has values too large to draw")
 
 
 # -- units -----------------------------------------------------------------------------
@@ -609,7 +617,7 @@ def test_units_given_replace_insunits():
 
 
 def test_unknown_units_name_the_known_ones():
-    _one_line_error(
+    assert_one_line_error(
         _sheet(),
         r"^units: unknown DXF units 'furlong' \(known: mm, cm, .*, in, ft",
         units="furlong",

@@ -17,9 +17,9 @@ from kirigami_cli.design.fabrication import (
     check_bed_size,
     check_layout,
     fabrication_options,
-    grip_report,
     parse_bed_size,
 )
+from kirigami_cli.design.grips import grip_report
 from kirigami_cli.design.pipeline import make_design
 from kirigami_cli.errors import DesignError, InputError
 from kirigami_cli.geometry.layout import (

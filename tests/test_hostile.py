@@ -18,7 +18,7 @@ import time
 from pathlib import Path
 
 import pytest
-from conftest import DESIGNS, DOME
+from conftest import DESIGNS, DOME, run_cli
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
@@ -114,17 +114,9 @@ def test_dot_name_with_the_default_output_dir(cli, tmp_path, monkeypatch):
 @pytest.fixture(scope="module")
 def design_dir(tmp_path_factory):
     """A droplet designed without verification: ``droplet.{dxf,json}`` in a fresh directory."""
-    from click.testing import CliRunner
-
-    from kirigami_cli.cli import main
-
     work = tmp_path_factory.mktemp("report")
-    result = CliRunner().invoke(
-        main,
-        ["design", str(DESIGNS / "droplet.toml"), "-o", str(work), "--no-verify", "-q"],
-        catch_exceptions=False,
-    )
-    assert result.exit_code == 0, result.stderr
+    result = run_cli("design", DESIGNS / "droplet.toml", "-o", work, "--no-verify", "-q")
+    assert result.code == 0, result.stderr
     return work
 
 

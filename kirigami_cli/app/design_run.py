@@ -25,13 +25,8 @@ from kirigami_cli.defaults import (
     STROKE_WIDTH,
     TOLERANCE,
 )
-from kirigami_cli.design.fabrication import (
-    FabricationOptions,
-    GripDistances,
-    check_layout,
-    fabrication_options,
-    grip_distances,
-)
+from kirigami_cli.design.fabrication import FabricationOptions, check_layout, fabrication_options
+from kirigami_cli.design.grips import GripDistances, grip_distances
 from kirigami_cli.design.pipeline import Design, Options, make_design, make_precursor_design
 from kirigami_cli.design.target import PrecursorSpec, Target
 from kirigami_cli.geometry.layout import CutLayout, layout_from_precursor

@@ -54,13 +54,14 @@ class PredictionRun:
         worst = max(self.predictions, key=lambda p: p.peak_bending_strain)
         peak = worst.peak_bending_strain
         where = f"at eps = {worst.strain:.4g} ({mat.name}, {self.source.thickness:g} mm thick)"
-        if peak > mat.limit_strain:
+        level = mat.strain_level(peak)
+        if level == "limit":
             out.append(
                 f"peak bending strain {100 * peak:.3g} % {where} is past the {mat.name} limit "
                 f"of {100 * mat.limit_strain:g} %: ribbons would crease or tear (is the "
                 "thickness right?)"
             )
-        elif peak > mat.allowable_strain:
+        elif level == "allowable":
             out.append(
                 f"peak bending strain {100 * peak:.3g} % {where} is above the {mat.name} "
                 f"allowable {100 * mat.allowable_strain:g} %: {mat.overstrain}"

@@ -6,7 +6,6 @@ where known, the strain it was designed for and the target to compare with.
 
 from __future__ import annotations
 
-import hashlib
 import json
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -217,7 +216,9 @@ def _check_listed(report: dict, path: Path, dxf: Path) -> None:
     if not isinstance(listed, dict) or dxf.name not in listed:
         return  # reports written before checksums were listed
     data = read_bytes(dxf, what="DXF file", limit=MAX_DXF_BYTES)
-    actual = "sha256:" + hashlib.sha256(data).hexdigest()
+    from kirigami_cli.io.export.report import checksums  # the writers' own checksum
+
+    actual = checksums({dxf: data})[dxf.name]
     if listed[dxf.name] != actual:
         raise InputError(
             f"{dxf.name} is not the cut file {path.name} was written with (edited since, or "

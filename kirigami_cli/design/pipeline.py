@@ -477,14 +477,15 @@ def design_report(
     worst, peak = bending.ribbon, bending.strain
     warnings = []
     mat = sheet.material
-    if peak > mat.limit_strain:
+    level = mat.strain_level(peak)
+    if level == "limit":
         raise DesignError(
             f"peak bending strain {100 * peak:.2f} % in ribbon {worst} (x = "
             f"{bending.x:.2f} mm) exceeds the "
             f"{mat.name} limit of {100 * mat.limit_strain:g} %; use a thinner sheet "
             "or a larger min_slit_length"
         )
-    if peak > mat.allowable_strain:
+    if level == "allowable":
         warnings.append(
             f"peak bending strain {100 * peak:.2f} % in ribbon {worst} (x = "
             f"{bending.x:.2f} mm) is above the {mat.name} allowable "

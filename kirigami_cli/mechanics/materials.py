@@ -38,6 +38,15 @@ class Material:
     default_thickness: float | None = None
     overstrain: str = "expect fatigue or permanent set there"
 
+    def strain_level(self, peak: float) -> str | None:
+        """``"limit"`` past ``limit_strain``, ``"allowable"`` past ``allowable_strain``,
+        else None: the one place both are compared with a peak bending strain."""
+        if peak > self.limit_strain:
+            return "limit"
+        if peak > self.allowable_strain:
+            return "allowable"
+        return None
+
 
 #: Presets. PET: the paper's sheet (DuPont Teijin film, E = 3.5 GPa, nu = 0.38,
 #: t = 0.127 mm). Its tensile yield strain is about 3 % (yield stress ~100 MPa), so

@@ -7,9 +7,10 @@ Procedure
 ---------
 1. Missing parent directories are created (``mkdir -p``); those created by this
    call are removed again if the call fails.
-2. Every file is written to a temporary file in its target directory
-   (``.<name>.<random>.tmp``), flushed and fsync'ed. Text is encoded as UTF-8
-   with ``\\n`` line ends, exactly as given (no newline translation).
+2. Every file is written to a temporary file in its target directory (a dot,
+   the file name, a dot, eight random characters, ``.tmp``), flushed and
+   fsync'ed. Text is encoded as UTF-8 with ``\\n`` line ends, exactly as given
+   (no newline translation).
    Before that, each output directory is locked (``flock`` on the directory,
    so two runs writing into it take turns) and temporaries and backups of the
    same names left by a killed earlier run are removed.
@@ -312,7 +313,8 @@ def _remove_stale(path: pathlib.Path) -> None:
     """Remove temporaries and backups of ``path`` left by a killed earlier run.
 
     Called with the directory locked, when no other run can own them. They are
-    ``.NAME.XXXXXXXX.tmp`` / ``.bak`` with the 8-character suffix ``tempfile`` makes.
+    named a dot, the file name, a dot, the eight random characters ``tempfile``
+    makes, and ``.tmp`` or ``.bak``.
     """
     prefix = f".{path.name}."
     try:
