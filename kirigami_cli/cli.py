@@ -17,6 +17,7 @@ from kirigami_cli.errors import InputError, KirigamiError
 from kirigami_cli.io.inputs import printable
 from kirigami_cli.limits import (
     MAX_BOUNDARY_SAMPLES,
+    MAX_REFINEMENT,
     MAX_SIZE,
     MAX_STRAIN,
     MAX_SWEEP,
@@ -347,7 +348,8 @@ def _strains(value: str) -> list[float]:
     type=click.Choice(defaults.MODELS),
     default=defaults.MODEL,
     show_default=True,
-    help="Boundary model: inextensible elastic rod (energy) or the affine map (kinematic).",
+    help="Forward model: planar, with the boundary an inextensible elastic rod (energy) or "
+    "the affine map (kinematic); or the 3D model of the whole sheet (shell).",
 )
 @_output_dir
 @click.option(
@@ -373,6 +375,26 @@ def _strains(value: str) -> list[float]:
     metavar="UNIT",
     help="Units of a DXF's coordinates (mm, cm, m, in, ...), replacing its $INSUNITS.",
 )
+@click.option(
+    "--mesh-refinement",
+    type=int,
+    default=defaults.MESH_REFINEMENT,
+    show_default=True,
+    help="3D model: each ribbon is 2 x this many elements wide.",
+)
+@click.option(
+    "--grip",
+    type=click.Choice(defaults.GRIPS),
+    default=defaults.GRIP,
+    show_default=True,
+    help="3D model: hold a patch round each grip point, or clamp the whole end (a jaw).",
+)
+@click.option(
+    "--grip-size",
+    type=float,
+    help="3D model: radius of the held patch or depth of the clamp in mm [default: the "
+    "boundary width].",
+)
 @click.option("-q", "--quiet", is_flag=True, help="Print nothing on success.")
 def predict(
     source,
@@ -388,6 +410,9 @@ def predict(
     boundary_samples,
     buckling,
     dxf_units,
+    mesh_refinement,
+    grip,
+    grip_size,
     quiet,
 ):
     """Predict the 3D shape SOURCE takes when stretched.
@@ -415,8 +440,10 @@ def predict(
     }
     for name, value in widths.items():
         check_optional(value, _flag(name), hi=MAX_SIZE)
+    check_number(mesh_refinement, "--mesh-refinement", integer=True, lo=1, hi=MAX_REFINEMENT)
+    check_optional(grip_size, "--grip-size", hi=MAX_SIZE)
     strains = _strains(strain_text) if strain_text is not None else None
-    with _as_options("strain", "material", units="--dxf-units"):
+    with _as_options("strain", "material", "buckling", units="--dxf-units"):
         run = run_prediction(
             source,
             strains,
@@ -427,6 +454,9 @@ def predict(
             boundary_samples=boundary_samples,
             buckling=buckling,
             dxf_units=dxf_units,
+            refinement=mesh_refinement,
+            grip=grip,
+            grip_size=grip_size,
         )
     files = run.files(output_dir, chosen)
     write_outputs(files)

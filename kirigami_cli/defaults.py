@@ -71,7 +71,18 @@ PREDICT_OUTPUTS = ("ply", "csv", "png", "json")
 
 # ------------------------------------------------------------------ predict
 
-#: Boundary models of ``kirigami predict``: the inextensible elastic rod
-#: (energy) or the affine image of the boundary (kinematic).
-MODELS = ("energy", "kinematic")
+#: Forward models of ``kirigami predict``: the planar ones, whose boundary is an
+#: inextensible elastic rod (energy) or the affine image of the flat one
+#: (kinematic), and the 3D model of the whole sheet (shell).
+MODELS = ("energy", "kinematic", "shell")
 MODEL = "energy"
+
+#: The 3D model's mesh refinement (each ribbon 2 x this many elements wide).
+MESH_REFINEMENT = 1
+
+#: How the 3D model's grips hold the sheet: ``point`` holds the material within
+#: the grip size of each grip point (where the grip axis leaves the sheet)
+#: rigidly, as the planar models hold a point and its tangent; ``clamp`` holds
+#: everything within the grip size of each X-extreme, a jaw across the whole end.
+GRIPS = ("point", "clamp")
+GRIP = "point"

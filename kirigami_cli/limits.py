@@ -76,3 +76,7 @@ MAX_DXF_BYTES = 64 << 20
 #: common filesystems.
 MAX_NAME_CHARS = 120
 MAX_NAME_BYTES = 200
+
+#: Largest mesh refinement of the 3D model: 6 makes a 30 mm circle about
+#: 100,000 unknowns, minutes per strain on one core.
+MAX_REFINEMENT = 6

@@ -7,16 +7,22 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any, cast
 
 import numpy as np
 
 from kirigami_cli.app.sources import Source, load_source
-from kirigami_cli.defaults import BOUNDARY_SAMPLES, MODEL
+from kirigami_cli.defaults import BOUNDARY_SAMPLES, GRIP, MESH_REFINEMENT, MODEL
 from kirigami_cli.design.verify import Verification, compare
 from kirigami_cli.errors import InputError
 from kirigami_cli.mechanics import forward
 from kirigami_cli.mechanics.buckling import BucklingSequence, buckling_sequence
+
+if TYPE_CHECKING:
+    from kirigami_cli.mechanics.shell import ShellPrediction
+
+#: A planar model's prediction or the 3D model's: the same views, and more from the 3D.
+AnyPrediction = Any
 
 
 @dataclass(frozen=True)
@@ -37,12 +43,12 @@ class PredictionRun:
 
     source: Source
     model: str
-    predictions: tuple[forward.Prediction, ...] = field(repr=False)
+    predictions: tuple[AnyPrediction, ...] = field(repr=False)
     buckling: BucklingSequence | None = field(default=None, repr=False)
     check: Verification | None = field(default=None, repr=False)
 
     @property
-    def last(self) -> forward.Prediction:
+    def last(self) -> AnyPrediction:
         return self.predictions[-1]
 
     @property
@@ -69,7 +75,9 @@ class PredictionRun:
         return tuple(out)
 
     def table(self) -> list[dict]:
-        """One row per strain: K, its sign, peak bending strain, buckled ribbons."""
+        """One row per strain: K, its sign, peak bending strain, buckled ribbons
+        (and, from the 3D model, the peaks in ribbons and band, the boundary's
+        lowest and highest point and the grip force)."""
         span = float(np.ptp(self.source.precursor.outline[:, 0]))
         rows = []
         for p in self.predictions:
@@ -86,6 +94,15 @@ class PredictionRun:
                     "energy_nmm": p.energy,
                 }
             )
+            if self.model == "shell":
+                p = cast("ShellPrediction", p)
+                rows[-1] |= {
+                    "peak_strain_ribbons": p.peak_ribbons.value,
+                    "peak_strain_band": p.peak_band.value,
+                    "boundary_lift_min_mm": p.lift_min,
+                    "boundary_lift_max_mm": p.lift_max,
+                    "grip_force_n": p.grip_force,
+                }
         return rows
 
     def report(self) -> dict:
@@ -112,6 +129,8 @@ class PredictionRun:
             }
         if self.check is not None:
             out["shape_error_vs_target"] = self.check.as_dict()
+        if self.model == "shell":
+            out["shell"] = cast("ShellPrediction", self.last).report()
         out["warnings"] = list(self.warnings)
         return out
 
@@ -155,6 +174,15 @@ class PredictionRun:
             f"{rows[-1]['buckled_ribbons']}/{rows[-1]['ribbons']} ribbons buckled, "
             f"max apex {rows[-1]['max_apex_height_mm']:.2f} mm",
         ]
+        if self.model == "shell":
+            p = cast("ShellPrediction", p)
+            r, b = p.peak_ribbons, p.peak_band
+            lines += [
+                f"  peak strain: ribbons {100 * r.value:.2f} % at ({r.x:.1f}, {r.y:.1f}) mm, "
+                f"boundary band {100 * b.value:.2f} % at ({b.x:.1f}, {b.y:.1f}) mm",
+                f"  boundary lift {p.lift_min:+.2f} .. {p.lift_max:+.2f} mm, grip force "
+                f"{p.grip_force:.3g} N ({p.grip} grip), mesh of {p.vertices} vertices",
+            ]
         if self.source.units is not None:
             lines.append(f"  read the DXF in {self.source.units.describe()}")
         if len(rows) > 1:
@@ -184,6 +212,21 @@ def _sweep_csv(rows: list[dict]) -> str:
     return "\n".join(lines) + "\n"
 
 
+def _shell_sweep(src: Source, strains, refinement, grip, grip_size) -> list:
+    from kirigami_cli.mechanics.shell import ShellModel, shell_prediction
+
+    model = ShellModel(
+        src.precursor,
+        youngs_modulus=src.material.youngs_modulus,
+        poisson=src.material.poisson,
+        thickness=src.thickness,
+        refinement=refinement,
+        grip=grip,
+        grip_size=grip_size,
+    )
+    return [shell_prediction(model, model.solve(eps)) for eps in strains]
+
+
 def run_prediction(
     path,
     strains: list[float] | None,
@@ -195,10 +238,14 @@ def run_prediction(
     boundary_samples: int = BOUNDARY_SAMPLES,
     buckling: bool = False,
     dxf_units: str | None = None,
+    refinement: int = MESH_REFINEMENT,
+    grip: str = GRIP,
+    grip_size: float | None = None,
 ) -> PredictionRun:
     """Load ``path`` and predict it at ``strains`` (default: the design's eps_re).
 
     ``dxf_units`` replaces a DXF's ``$INSUNITS`` (``"mm"``, ``"in"``, ...).
+    ``refinement``, ``grip`` and ``grip_size`` set up the 3D model (``model="shell"``).
 
     Raises
     ------
@@ -227,7 +274,17 @@ def run_prediction(
     }
     order = np.argsort(strains, kind="stable")
     # Continuation runs upward in strain; results are returned in the order asked.
-    swept = forward.sweep(src.precursor, [strains[i] for i in order], **kwargs)
+    ascending = [strains[i] for i in order]
+    swept: tuple[AnyPrediction, ...]
+    if model == "shell":
+        if buckling:
+            raise InputError(
+                "the buckling sequence comes from the planar models: use --model energy",
+                field="buckling",
+            )
+        swept = tuple(_shell_sweep(src, ascending, refinement, grip, grip_size))
+    else:
+        swept = forward.sweep(src.precursor, ascending, **kwargs)
     asked = {int(i): swept[k] for k, i in enumerate(order)}
     preds = [asked[i] for i in range(len(strains))]
     seq = None

@@ -11,7 +11,6 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 import numpy as np
-from shapely.geometry import Polygon
 
 from kirigami_cli.defaults import BOUNDARY_SAMPLES
 from kirigami_cli.design.metrics import ShapeError, shape_error, target_surface
@@ -71,11 +70,9 @@ class Verification:
 
 
 def outer_upper(prediction: forward.Prediction) -> np.ndarray:
-    """Upper half of the predicted outer outline: the boundary centre line + w_b / 2."""
-    poly = Polygon(prediction.boundary).buffer(
-        0.5 * prediction.boundary_width, join_style="mitre", mitre_limit=10.0
-    )
-    return upper_half(np.asarray(poly.exterior.coords)[:-1])
+    """Upper half of the predicted outer outline (the 3D model's own outline; the
+    planar models' boundary centre line offset by w_b / 2)."""
+    return upper_half(prediction.outer_outline())
 
 
 def verify(

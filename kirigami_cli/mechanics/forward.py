@@ -34,6 +34,7 @@ from collections.abc import Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
+from shapely.geometry import Polygon
 
 from kirigami_cli.defaults import BOUNDARY_SAMPLES
 from kirigami_cli.geometry.precursor import Precursor, build_precursor
@@ -351,6 +352,14 @@ class Prediction:
     def top_profile(self) -> np.ndarray:
         """Deformed boundary in the X-Y plane, shape (k, 2), closed, not repeated (mm)."""
         return self.boundary.copy()
+
+    def outer_outline(self) -> np.ndarray:
+        """Outer edge of the sheet seen from above: the boundary centre line offset by
+        ``w_b / 2``, shape (k, 2), closed, not repeated (mm)."""
+        poly = Polygon(self.boundary).buffer(
+            0.5 * self.boundary_width, join_style="mitre", mitre_limit=10.0
+        )
+        return np.asarray(poly.exterior.coords)[:-1]
 
     def side_profile(self, samples: int = 101) -> np.ndarray:
         """The longest discrete ribbon's cross-section on the Y-Z plane, shape (samples, 2).

@@ -1,0 +1,336 @@
+"""Triangle mesh of a precursor's material: outline minus the slits' slots.
+
+The mesh is built in vertical columns, which suits a sheet of straight slits
+along Y: every slot edge and every ribbon's centre line is a line of vertices,
+so each ribbon is resolved across its width by the same number of elements and
+its centre line can be read straight off the mesh. Between two neighbouring
+lines the material (one interval, or two beside a slot) is "zipped" into
+triangles, each new diagonal the shorter of the two candidates. Vertices are
+closer in the boundary band (``band_layers`` across its width) than along the
+ribbons.
+
+Coordinates are precursor coordinates in mm (X the stretch axis, slits along Y).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+from shapely.geometry import LineString, Polygon
+
+from kirigami_cli.errors import MethodRefused
+from kirigami_cli.geometry.precursor import Precursor, inner_region
+
+__all__ = ["SheetMesh", "mesh_precursor"]
+
+
+@dataclass(frozen=True, eq=False)
+class SheetMesh:
+    """The flat sheet as triangles.
+
+    Attributes
+    ----------
+    vertices : ndarray, shape (n, 2)
+        mm.
+    triangles : ndarray of int, shape (f, 3)
+        Counter-clockwise vertex indices.
+    ribbon_of : ndarray of int, shape (f,)
+        Index of the ribbon (``Precursor.ribbons``) a triangle belongs to, -1 for
+        the boundary band and the solid caps.
+    centre_lines : tuple of ndarray of int
+        Per ribbon, the vertices on its centre line from the bottom attachment to
+        the top one (both ends where the ribbon meets the band).
+    ribbon_x : ndarray, shape (r,)
+        Precursor X of each ribbon's centre line (mm).
+    """
+
+    vertices: np.ndarray = field(repr=False)
+    triangles: np.ndarray = field(repr=False)
+    ribbon_of: np.ndarray = field(repr=False)
+    centre_lines: tuple[np.ndarray, ...] = field(repr=False)
+    ribbon_x: np.ndarray = field(repr=False)
+
+    @property
+    def area(self) -> float:
+        """Total area of the triangles (mm^2)."""
+        v = self.vertices[self.triangles]
+        a, b, c = v[:, 0], v[:, 1], v[:, 2]
+        cross = (b[:, 0] - a[:, 0]) * (c[:, 1] - a[:, 1]) - (b[:, 1] - a[:, 1]) * (
+            c[:, 0] - a[:, 0]
+        )
+        return float(0.5 * cross.sum())
+
+    @property
+    def outer_loop(self) -> np.ndarray:
+        """Vertices of the outer outline in counter-clockwise order, shape (k,).
+
+        The free edges form the outline and one loop round each slot; the outline
+        is the loop enclosing the largest area.
+        """
+        t = self.triangles
+        edges = np.concatenate([t[:, [0, 1]], t[:, [1, 2]], t[:, [2, 0]]])
+        key = np.minimum(edges[:, 0], edges[:, 1]) * len(self.vertices) + np.maximum(
+            edges[:, 0], edges[:, 1]
+        )
+        uniq, count = np.unique(key, return_counts=True)
+        free = edges[np.isin(key, uniq[count == 1])]
+        after = dict(zip(free[:, 0].tolist(), free[:, 1].tolist(), strict=True))
+        best, best_area = None, -np.inf
+        seen: set[int] = set()
+        for start in sorted(after):
+            if start in seen:
+                continue
+            loop = [start]
+            while after[loop[-1]] != start:
+                loop.append(after[loop[-1]])
+            seen.update(loop)
+            p = self.vertices[loop]
+            area = 0.5 * np.sum(p[:, 0] * np.roll(p[:, 1], -1) - np.roll(p[:, 0], -1) * p[:, 1])
+            if area > best_area:
+                best, best_area = loop, area
+        return np.asarray(best, dtype=np.int64)
+
+
+def _span(poly: Polygon, x: float) -> tuple[float, float] | None:
+    """(y_min, y_max) of the line X = x inside ``poly``; None if it misses.
+
+    Raises
+    ------
+    MethodRefused
+        If the line crosses the region in more than one interval.
+    """
+    y0, y1 = poly.bounds[1] - 1.0, poly.bounds[3] + 1.0
+    cut = poly.intersection(LineString([(x, y0), (x, y1)]))
+    if cut.is_empty:
+        return None
+    if cut.geom_type == "Point":
+        return float(cut.y), float(cut.y)
+    pieces = [g for g in getattr(cut, "geoms", [cut]) if g.geom_type == "LineString"]
+    spans = sorted(
+        (min(g.coords[0][1], g.coords[-1][1]), max(g.coords[0][1], g.coords[-1][1])) for g in pieces
+    )
+    merged = [list(spans[0])]
+    for a, b in spans[1:]:
+        # pieces of an edge that runs along the line itself touch end to end
+        if a <= merged[-1][1] + 1e-9:
+            merged[-1][1] = max(merged[-1][1], b)
+        else:
+            merged.append([a, b])
+    if len(merged) != 1:
+        raise MethodRefused(
+            f"the 3D model meshes sheets that every line X = const crosses once; "
+            f"X = {x:.3f} mm crosses this outline {len(merged)} times"
+        )
+    return float(merged[0][0]), float(merged[0][1])
+
+
+def _divide(a: float, b: float, step: float) -> np.ndarray:
+    """Points from a to b (both included) at most ``step`` apart."""
+    n = max(1, math.ceil((b - a) / step - 1e-9))
+    return np.linspace(a, b, n + 1)
+
+
+def _cap_lines(poly: Polygon, a: float, b: float, step: float) -> np.ndarray:
+    """Vertex lines across a solid cap from ``a`` to ``b``: at most ``step`` apart in
+    X, and halved where the outline is steep (a round end) until its ends move by at
+    most ``step`` between lines. Mirror-symmetric sheets get mirror-symmetric lines."""
+    xs = list(_divide(a, b, step))
+    out = [xs[0]]
+    for x in xs[1:]:
+        stack = [x]
+        while stack:
+            nxt = stack[-1]
+            lo = _span(poly, out[-1]) or (0.0, 0.0)
+            hi = _span(poly, nxt) or (0.0, 0.0)
+            jump = max(abs(hi[0] - lo[0]), abs(hi[1] - lo[1]))
+            if jump > abs(step) and abs(nxt - out[-1]) > 1e-3 * abs(step):
+                stack.append(0.5 * (out[-1] + nxt))
+            else:
+                out.append(stack.pop())
+    return np.asarray(out)
+
+
+def _line_ys(breaks: list[tuple[float, float, float]]) -> np.ndarray:
+    """Vertex Y on one line from pieces ``(y_from, y_to, step)``, in order."""
+    ys = [np.array([breaks[0][0]])]
+    for a, b, step in breaks:
+        if b > a:
+            ys.append(_divide(a, b, step)[1:])
+    return np.concatenate(ys)
+
+
+def _zip(
+    left: np.ndarray, right: np.ndarray, pts: np.ndarray, prefer_left: bool
+) -> list[tuple[int, int, int]]:
+    """Triangles between two vertex chains (indices, ascending Y) on lines left < right.
+
+    Each step adds the shorter diagonal; a tie goes to the left chain or the right
+    one as ``prefer_left`` says (opposite on the two halves of a sheet, so that a
+    mirror-symmetric sheet gets a mirror-symmetric mesh).
+    """
+    tris = []
+    i = j = 0
+    while i < left.size - 1 or j < right.size - 1:
+        if i == left.size - 1:
+            advance_left = False
+        elif j == right.size - 1:
+            advance_left = True
+        else:
+            d_left = np.sum((pts[left[i + 1]] - pts[right[j]]) ** 2)
+            d_right = np.sum((pts[right[j + 1]] - pts[left[i]]) ** 2)
+            if abs(d_left - d_right) <= 1e-9 * (d_left + d_right):
+                advance_left = prefer_left
+            else:
+                advance_left = d_left < d_right
+        if advance_left:
+            tris.append((left[i], right[j], left[i + 1]))
+            i += 1
+        else:
+            tris.append((left[i], right[j], right[j + 1]))
+            j += 1
+    return tris
+
+
+def mesh_precursor(
+    precursor: Precursor, refinement: int = 1, *, band_layers: int | None = None
+) -> SheetMesh:
+    """Mesh the material of ``precursor``.
+
+    Parameters
+    ----------
+    precursor : Precursor
+    refinement : int
+        >= 1. Each ribbon is ``2 * refinement`` elements wide; elements along a
+        ribbon are ``ribbon_width / refinement`` long; the boundary band is
+        ``2 * refinement`` elements across (``band_layers`` overrides it).
+
+    Returns
+    -------
+    SheetMesh
+
+    Raises
+    ------
+    MethodRefused
+        If a vertical line crosses the outline more than once (re-entrant sheet).
+    """
+    if not isinstance(refinement, int) or refinement < 1:
+        raise ValueError(f"refinement must be an integer >= 1 (got {refinement!r})")
+    layers = 2 * refinement if band_layers is None else int(band_layers)
+    if layers < 1:
+        raise ValueError("band_layers must be >= 1")
+    poly = precursor.polygon
+    inner = inner_region(poly, precursor.boundary_width)
+    w_d, half_cut = precursor.ribbon_width, 0.5 * precursor.cut_width
+    across = w_d / (2 * refinement)
+    along = w_d / refinement
+    band_step = precursor.boundary_width / layers
+    x0, _, x1, _ = precursor.bounds
+    slits = precursor.slits
+
+    # vertex lines: outline extremes, slot edges, ribbon sub-columns, cap columns
+    # the left cap from its inner edge outwards, so both caps are laid out alike
+    xs: list[float] = list(_cap_lines(poly, slits[0].x - half_cut, x0, -across)[::-1])
+    kinds: list[object] = [None] * len(xs)
+    kinds[-1] = ("slot", 0, "left")
+    for k, s in enumerate(slits):
+        xs.append(s.x + half_cut)
+        kinds.append(("slot", k, "right"))
+        if k + 1 < len(slits):
+            nxt = slits[k + 1].x - half_cut
+            inner_xs = np.linspace(s.x + half_cut, nxt, 2 * refinement + 1)[1:-1]
+            xs.extend(inner_xs)
+            kinds.extend([None] * inner_xs.size)
+            xs.append(nxt)
+            kinds.append(("slot", k + 1, "left"))
+    tail = _cap_lines(poly, slits[-1].x + half_cut, x1, across)[1:]
+    xs.extend(tail)
+    kinds.extend([None] * tail.size)
+
+    points: list[np.ndarray] = []
+    lines: list[np.ndarray] = []
+    count = 0
+    for x, kind in zip(xs, kinds, strict=True):
+        span = _span(poly, x)
+        if span is None:  # a rounding hair outside at the extremes
+            span = _span(poly, min(max(x, x0 + 1e-9), x1 - 1e-9))
+            if span is None:
+                raise ValueError(f"line X = {x} misses the outline")
+        lo, hi = span
+        ispan: tuple[float, float] | None
+        if isinstance(kind, tuple):
+            ispan = (slits[kind[1]].y_start, slits[kind[1]].y_end)
+        else:
+            ispan = _span(inner, x) if inner.bounds[0] < x < inner.bounds[2] else None
+        if ispan is None or ispan[1] - ispan[0] <= band_step:
+            ys = _line_ys([(lo, hi, band_step)])
+        else:
+            ilo, ihi = ispan
+            ys = _line_ys([(lo, ilo, band_step), (ilo, ihi, along), (ihi, hi, band_step)])
+        pts = np.column_stack([np.full(ys.size, x), ys])
+        points.append(pts)
+        lines.append(np.arange(count, count + ys.size))
+        count += ys.size
+    verts = np.vstack(points)
+
+    tris: list[tuple[int, int, int]] = []
+    for j in range(len(lines) - 1):
+        left, right = lines[j], lines[j + 1]
+        kl, kr = kinds[j], kinds[j + 1]
+        west = xs[j] + xs[j + 1] < x0 + x1
+        if (
+            isinstance(kl, tuple)
+            and isinstance(kr, tuple)
+            and kl[1] == kr[1]
+            and kl[2] == "left"
+            and kr[2] == "right"
+        ):
+            s = slits[kl[1]]
+            yl, yr = verts[left, 1], verts[right, 1]
+            tris += _zip(left[yl <= s.y_start], right[yr <= s.y_start], verts, west)
+            tris += _zip(left[yl >= s.y_end], right[yr >= s.y_end], verts, west)
+        else:
+            tris += _zip(left, right, verts, west)
+    tri = np.asarray(tris, dtype=np.int64)
+    v = verts[tri]
+    cross = (v[:, 1, 0] - v[:, 0, 0]) * (v[:, 2, 1] - v[:, 0, 1]) - (v[:, 1, 1] - v[:, 0, 1]) * (
+        v[:, 2, 0] - v[:, 0, 0]
+    )
+    tri = tri[cross > 1e-12 * along * along]
+
+    # ribbons: the part of each column between two slots bordered by both
+    ribbons = precursor.ribbons
+    centroid = verts[tri].mean(axis=1)
+    ribbon_of = np.full(tri.shape[0], -1, dtype=np.int64)
+    centres: list[np.ndarray] = []
+    rib_x = []
+    by_x = {round(float(x), 9): k for k, x in enumerate(xs)}
+    for r in ribbons:
+        a, b = _neighbour_slits(slits, r.x)
+        y_lo, y_hi = max(a.y_start, b.y_start), min(a.y_end, b.y_end)
+        inside = (
+            (centroid[:, 0] > a.x + half_cut)
+            & (centroid[:, 0] < b.x - half_cut)
+            & (centroid[:, 1] > y_lo)
+            & (centroid[:, 1] < y_hi)
+        )
+        ribbon_of[inside] = r.index
+        line = lines[by_x[round(r.x, 9)]]
+        ys = verts[line, 1]
+        centres.append(line[(ys >= r.y_start - 1e-9) & (ys <= r.y_end + 1e-9)])
+        rib_x.append(r.x)
+    return SheetMesh(
+        vertices=verts,
+        triangles=tri,
+        ribbon_of=ribbon_of,
+        centre_lines=tuple(centres),
+        ribbon_x=np.asarray(rib_x),
+    )
+
+
+def _neighbour_slits(slits, x):
+    for a, b in zip(slits[:-1], slits[1:], strict=True):
+        if a.x < x < b.x:
+            return a, b
+    raise ValueError(f"no slit pair around X = {x}")

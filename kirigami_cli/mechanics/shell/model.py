@@ -1,0 +1,249 @@
+"""The 3D model: the whole cut sheet as a discrete shell, stretched by its grips.
+
+The precursor's material (outline minus the slits' slots, solid caps included)
+is meshed (:mod:`kirigami_cli.geometry.sheet_mesh`) and every vertex is free in
+3D (:mod:`~kirigami_cli.mechanics.shell.energy`). The grips hold the material
+within ``grip_depth`` of each X-extreme rigidly (position and orientation) and
+move apart along X; the strain is followed from 0 by continuation with a tangent
+predictor, each step solved by Newton to a stable equilibrium
+(:mod:`~kirigami_cli.mechanics.shell.solver`). A small out-of-plane load on each
+ribbon (a thousandth of its Euler load) picks the side it pops to: up (+z) by
+default, or as set per ribbon.
+
+Units: mm, MPa, N, N*mm.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from kirigami_cli.defaults import GRIPS
+from kirigami_cli.errors import ConvergenceError, DesignError
+from kirigami_cli.geometry.precursor import Precursor
+from kirigami_cli.geometry.sheet_mesh import SheetMesh, mesh_precursor
+from kirigami_cli.mechanics.arguments import check_poisson, check_positive_number
+from kirigami_cli.mechanics.shell.energy import ShellEnergy
+from kirigami_cli.mechanics.shell.solver import NewtonResult, factor, minimize
+
+__all__ = ["GRIPS", "ShellModel", "ShellState"]
+
+#: Largest strain step of the continuation; a failed step is halved.
+MAX_STEP = 0.05
+
+#: First step from the flat sheet.
+FIRST_STEP = 0.01
+
+#: Smallest step before the continuation gives up.
+MIN_STEP = 1e-4
+
+#: Height of the bow each ribbon starts from, as a share of its length.
+BUMP = 0.01
+
+#: Imperfection load on a ribbon as a share of its Euler load.
+IMPERFECTION = 1e-3
+
+
+@dataclass(frozen=True, eq=False)
+class ShellState:
+    """One converged equilibrium.
+
+    Attributes
+    ----------
+    strain : float
+    u : ndarray
+        Unknowns: positions (n, 3) flattened, then the free-edge angles.
+    grip_force : float
+        Force the grips pull with along X (N), the reaction at the right grip.
+    iterations : int
+        Newton iterations of the last step.
+    """
+
+    strain: float
+    u: np.ndarray = field(repr=False)
+    grip_force: float
+    iterations: int
+    result: NewtonResult | None = field(default=None, repr=False)
+
+
+def _grip_points(v, x0, x1, tol):
+    """Where the grip axis leaves the sheet: the middle of each X-extreme's vertices."""
+    out = []
+    for x in (x0, x1):
+        ys = v[np.abs(v[:, 0] - x) <= tol, 1]
+        out.append(np.array([x, 0.5 * (ys.min() + ys.max())]))
+    return out
+
+
+class ShellModel:
+    """A precursor meshed for the 3D model, with one material and grip condition.
+
+    Parameters
+    ----------
+    precursor : Precursor
+    youngs_modulus, poisson, thickness : float
+        MPa, -, mm.
+    refinement : int
+        Mesh refinement (:func:`kirigami_cli.geometry.sheet_mesh.mesh_precursor`).
+    grip : {"point", "clamp"}
+    grip_size : float, optional
+        Radius of the held patch around each grip point, or depth of the clamp
+        (mm); default the boundary width.
+    pop : ndarray of {+1, -1}, optional
+        Side each ribbon pops to (+1 up, +z); default all up.
+    """
+
+    def __init__(
+        self,
+        precursor: Precursor,
+        *,
+        youngs_modulus: float,
+        poisson: float,
+        thickness: float,
+        refinement: int = 1,
+        grip: str = "point",
+        grip_size: float | None = None,
+        pop: np.ndarray | None = None,
+    ):
+        check_positive_number(youngs_modulus, "youngs_modulus")
+        check_positive_number(thickness, "thickness")
+        check_poisson(poisson)
+        if grip not in GRIPS:
+            raise ValueError(f"grip must be one of {GRIPS} (got {grip!r})")
+        self.precursor = precursor
+        self.refinement = refinement
+        self.mesh: SheetMesh = mesh_precursor(precursor, refinement)
+        self.energy = ShellEnergy(
+            self.mesh.vertices, self.mesh.triangles, youngs_modulus, poisson, thickness
+        )
+        self.thickness = float(thickness)
+        self.grip = grip
+        size = precursor.boundary_width if grip_size is None else float(grip_size)
+        check_positive_number(size, "grip_size")
+        self.grip_size = size
+        v = self.mesh.vertices
+        x0, _, x1, _ = precursor.bounds
+        self.x_span = x1 - x0
+        self.x_centre = 0.5 * (x0 + x1)
+        tol = 1e-9 * self.x_span
+        if grip == "clamp":
+            left = np.flatnonzero(v[:, 0] <= x0 + size + tol)
+            right = np.flatnonzero(v[:, 0] >= x1 - size - tol)
+        else:
+            left, right = (
+                np.flatnonzero(np.hypot(*(v - point).T) <= size + tol)
+                for point in _grip_points(v, x0, x1, tol)
+            )
+        self.left, self.right = left, right
+        fixed = [3 * left[:, None] + np.arange(3), 3 * right[:, None] + np.arange(3)]
+        self.fixed = np.sort(np.concatenate([f.ravel() for f in fixed]))
+        mask = np.ones(self.energy.size, dtype=bool)
+        mask[self.fixed] = False
+        self.free = np.flatnonzero(mask)
+        # the grips move X apart; everything else they hold stays at rest
+        self._grip_dx = np.zeros(self.energy.size)
+        self._grip_dx[3 * left] = -0.5 * self.x_span
+        self._grip_dx[3 * right] = 0.5 * self.x_span
+        n_r = len(self.mesh.centre_lines)
+        sides = np.ones(n_r) if pop is None else np.asarray(pop, dtype=float)
+        if sides.shape != (n_r,) or not np.all(np.abs(sides) == 1):
+            raise ValueError(f"pop must hold +1 or -1 for each of the {n_r} ribbons")
+        self.pop = sides
+        self.load = self._imperfection(youngs_modulus, poisson)
+        self.force_tol = 1e-9 * youngs_modulus * self.thickness * self.x_span
+        self.states: list[ShellState] = [ShellState(0.0, self._bumped(), 0.0, 0)]
+
+    # -- set-up -----------------------------------------------------------------
+
+    def _imperfection(self, youngs_modulus, poisson):
+        """Out-of-plane load (N) on each ribbon: IMPERFECTION of its Euler load."""
+        load = np.zeros(self.energy.size)
+        tri = self.mesh.triangles
+        d = self.energy.bending_stiffness
+        for r, ribbon in enumerate(self.precursor.ribbons):
+            mine = np.flatnonzero(self.mesh.ribbon_of == r)
+            if mine.size == 0:
+                continue
+            euler = np.pi**2 * d * ribbon.width / ribbon.length**2
+            area = self.energy.area[mine]
+            share = IMPERFECTION * euler * self.pop[r] * area / area.sum() / 3.0
+            np.add.at(load, 3 * tri[mine].ravel() + 2, np.repeat(share, 3))
+        del youngs_modulus, poisson
+        return load
+
+    def _bumped(self) -> np.ndarray:
+        """The flat sheet with each ribbon bowed by BUMP of its length to its side:
+        the start of the continuation, on the chosen side of every bifurcation."""
+        u = self.energy.flat_state()
+        v = self.mesh.vertices
+        tri = self.mesh.triangles
+        for r, ribbon in enumerate(self.precursor.ribbons):
+            mine = np.unique(tri[self.mesh.ribbon_of == r])
+            s = (v[mine, 1] - ribbon.y_start) / ribbon.length
+            u[3 * mine + 2] = BUMP * ribbon.length * self.pop[r] * np.sin(np.pi * s) ** 2
+        return u
+
+    # -- energy with the load ---------------------------------------------------
+
+    def total_energy(self, u: np.ndarray) -> float:
+        e_m, e_b = self.energy.energy(u)
+        return e_m + e_b - float(self.load @ u)
+
+    def _gradient(self, u):
+        return self.energy.gradient(u) - self.load
+
+    def grip_values(self, strain: float) -> np.ndarray:
+        """Unknowns the grips prescribe at ``strain`` (only ``fixed`` entries count)."""
+        return self.energy.flat_state() + strain * self._grip_dx
+
+    # -- continuation --------------------------------------------------------------
+
+    def solve(self, strain: float) -> ShellState:
+        """Equilibrium at ``strain``, continued from the nearest lower solved strain.
+
+        Raises
+        ------
+        ConvergenceError
+            If the continuation cannot reach the strain even in tiny steps.
+        """
+        if not np.isfinite(strain) or strain < 0:
+            raise ValueError(f"strain must be finite and >= 0 (got {strain!r})")
+        below = [s for s in self.states if s.strain <= strain]
+        state = max(below, key=lambda s: s.strain)
+        # the first steps cross every ribbon's buckling point: start short
+        step = MAX_STEP if state.strain > 0 else FIRST_STEP
+        while state.strain < strain:
+            target = min(strain, state.strain + step)
+            try:
+                state = self._step(state, target)
+                self.states.append(state)
+                # a step that took many iterations was too long for the predictor
+                step = min(MAX_STEP, step * (1.5 if state.iterations <= 8 else 0.7))
+            except ConvergenceError:
+                step *= 0.5
+                if step < MIN_STEP:
+                    raise DesignError(
+                        f"the 3D model could not follow the sheet past eps = {state.strain:.4f}"
+                    ) from None
+        return state
+
+    def _step(self, state: ShellState, strain: float) -> ShellState:
+        e = self.energy
+        u = state.u.copy()
+        du_fixed = (strain - state.strain) * self._grip_dx[self.fixed]
+        # tangent predictor: the free unknowns follow the grips to first order
+        if state.result is None:
+            h = e.hessian(u)
+            fac = factor(h[self.free][:, self.free])
+        else:
+            h, fac = state.result.hessian, state.result.factor
+        if fac.lu is not None and fac.negative == 0:
+            u[self.free] -= fac.solve(h[self.free][:, self.fixed] @ du_fixed)
+        u[self.fixed] = self.grip_values(strain)[self.fixed]
+        res = minimize(
+            self.total_energy, self._gradient, e.hessian, u, self.free, tol=self.force_tol
+        )
+        g = e.gradient(res.u)
+        force = float(np.sum(g[3 * self.right]))
+        return ShellState(strain, res.u, force, res.iterations, res)

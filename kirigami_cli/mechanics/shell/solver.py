@@ -1,0 +1,143 @@
+"""Static equilibrium of the discrete shell: Newton with an inertia check.
+
+Each step solves ``(H + tau diag|H|) d = -g`` with a sparse LU factorisation in
+SuperLU's symmetric mode (diagonal pivots, the same permutation on both sides),
+so the signs of the pivots are the signs of the eigenvalues (Sylvester's law of
+inertia): the shift ``tau`` grows from 0 until the matrix is positive definite,
+and a state is accepted only where the Hessian itself is positive definite, so
+the solver ends on a stable equilibrium, never on the flat saddle a buckled
+ribbon leaves behind. A backtracking line search on the energy makes every step
+a descent step.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+import scipy.sparse as sp
+import scipy.sparse.linalg as spla
+
+from kirigami_cli.errors import ConvergenceError
+
+__all__ = ["NewtonResult", "factor", "minimize"]
+
+#: Armijo constant of the line search.
+_ARMIJO = 1e-4
+
+
+@dataclass(frozen=True)
+class Factor:
+    """LU factors of a symmetric matrix and its count of negative eigenvalues."""
+
+    lu: object
+    negative: int
+
+    def solve(self, rhs: np.ndarray) -> np.ndarray:
+        return self.lu.solve(rhs)  # type: ignore[attr-defined]
+
+
+def factor(matrix: sp.spmatrix) -> Factor:
+    """Factor a sparse symmetric matrix and count its negative eigenvalues.
+
+    ``negative`` is -1 where the count is unknown (a zero pivot, or row
+    interchanges broke the symmetric elimination).
+    """
+    csc = sp.csc_matrix(matrix)
+    try:
+        lu = spla.splu(
+            csc,
+            permc_spec="MMD_AT_PLUS_A",
+            diag_pivot_thresh=0.0,
+            options={"SymmetricMode": True},
+        )
+    except RuntimeError:  # exactly singular
+        return Factor(None, -1)
+    if not np.array_equal(lu.perm_r, lu.perm_c):
+        return Factor(lu, -1)
+    pivots = lu.U.diagonal()
+    if not np.all(np.isfinite(pivots)) or np.any(pivots == 0):
+        return Factor(lu, -1)
+    return Factor(lu, int(np.count_nonzero(pivots < 0)))
+
+
+@dataclass(frozen=True)
+class NewtonResult:
+    """Where Newton stopped: the unknowns, iterations and the last factorisation."""
+
+    u: np.ndarray
+    iterations: int
+    factor: Factor
+    hessian: sp.csr_matrix
+
+
+def minimize(
+    energy: Callable[[np.ndarray], float],
+    gradient: Callable[[np.ndarray], np.ndarray],
+    hessian: Callable[[np.ndarray], sp.csr_matrix],
+    u: np.ndarray,
+    free: np.ndarray,
+    *,
+    tol: float,
+    max_iter: int = 80,
+) -> NewtonResult:
+    """Minimise ``energy`` over the unknowns ``u[free]`` (the others stay put).
+
+    Parameters
+    ----------
+    energy, gradient, hessian : callables of the full unknown vector
+    u : ndarray
+        Start; not modified.
+    free : ndarray of int
+        Indices of the unknowns to move.
+    tol : float
+        Converged when ``max |gradient[free]| <= tol`` at a point whose Hessian
+        is positive definite.
+
+    Raises
+    ------
+    ConvergenceError
+        If ``max_iter`` iterations do not converge or the line search stalls.
+    """
+    u = np.array(u, dtype=float)
+    e0 = energy(u)
+    tau_last = 0.0
+    for it in range(max_iter):
+        g = gradient(u)[free]
+        full = hessian(u)
+        h = full[free][:, free]
+        fac = factor(h)
+        stable = fac.negative == 0
+        if stable and np.max(np.abs(g)) <= tol:
+            return NewtonResult(u, it, fac, full)
+        scale = sp.diags(np.maximum(np.abs(h.diagonal()), 1e-12 * np.abs(h.diagonal()).max()))
+        # Levenberg-Marquardt-like shift: start from a tenth of the last one, grow it
+        # tenfold until the matrix is positive definite
+        tau = 0.1 * tau_last if tau_last > 1e-9 else 0.0
+        if tau > 0.0:
+            fac = factor(h + tau * scale)
+        while fac.negative != 0:
+            tau = 1e-8 if tau == 0.0 else 10.0 * tau
+            if tau > 1e8:
+                raise ConvergenceError("the 3D model's Newton shift grew without bound")
+            fac = factor(h + tau * scale)
+        step = -fac.solve(g)
+        slope = float(g @ step)
+        alpha = 1.0
+        while True:
+            trial = u.copy()
+            trial[free] += alpha * step
+            e1 = energy(trial)
+            if np.isfinite(e1) and e1 <= e0 + _ARMIJO * alpha * slope:
+                break
+            alpha *= 0.5
+            if alpha < 1e-10:
+                if stable and np.max(np.abs(g)) <= 1e3 * tol:
+                    # rounding floor of the energy: as converged as it gets
+                    return NewtonResult(u, it, fac, full)
+                raise ConvergenceError("the 3D model's line search stalled")
+        # a step the line search had to shorten asks for a larger shift next time
+        tau_last = tau if alpha == 1.0 else max(10.0 * tau, 1e-6)
+        u, e0 = trial, e1
+    raise ConvergenceError(f"the 3D model did not converge in {max_iter} Newton steps")

@@ -1,0 +1,84 @@
+"""The 3D model's mesh covers exactly the sheet's material."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+import shapely
+
+from kirigami_cli.errors import MethodRefused
+from kirigami_cli.geometry.precursor import build_precursor
+from kirigami_cli.geometry.sheet_mesh import mesh_precursor
+from kirigami_cli.mechanics.forward import basic_precursor
+
+
+def material(p):
+    slots = shapely.union_all(
+        [
+            shapely.box(s.x - p.cut_width / 2, s.y_start, s.x + p.cut_width / 2, s.y_end)
+            for s in p.slits
+        ]
+    )
+    return p.polygon.difference(slots)
+
+
+@pytest.mark.parametrize("kind", ["circle", "square", "biconcave"])
+@pytest.mark.parametrize("refinement", [1, 2])
+def test_triangles_tile_the_material(kind, refinement):
+    p = basic_precursor(kind)
+    mesh = mesh_precursor(p, refinement)
+    tris = shapely.polygons(mesh.vertices[mesh.triangles])
+    covered = shapely.union_all(tris)
+    mat = material(p)
+    # what is left over is the polygonal chord of the curved outline between vertex lines
+    assert covered.symmetric_difference(mat).area < 2e-3 * mat.area
+    # no triangle reaches into a slot or overlaps another
+    assert mesh.area == pytest.approx(covered.area, rel=1e-9)
+    v = mesh.vertices[mesh.triangles]
+    cross = (v[:, 1, 0] - v[:, 0, 0]) * (v[:, 2, 1] - v[:, 0, 1]) - (v[:, 1, 1] - v[:, 0, 1]) * (
+        v[:, 2, 0] - v[:, 0, 0]
+    )
+    assert np.all(cross > 0)
+
+
+def test_refinement_closes_the_outline_gap():
+    p = basic_precursor("circle")
+    gaps = [material(p).area - mesh_precursor(p, r).area for r in (1, 2, 3)]
+    assert gaps[0] > gaps[1] > gaps[2] > 0
+
+
+def test_centre_lines_run_along_each_ribbon():
+    p = basic_precursor("circle")
+    mesh = mesh_precursor(p, 1)
+    assert len(mesh.centre_lines) == len(p.ribbons)
+    for ribbon, line in zip(p.ribbons, mesh.centre_lines, strict=True):
+        pts = mesh.vertices[line]
+        assert np.allclose(pts[:, 0], ribbon.x)
+        assert pts[0, 1] == pytest.approx(ribbon.y_start)
+        assert pts[-1, 1] == pytest.approx(ribbon.y_end)
+        assert np.all(np.diff(pts[:, 1]) > 0)
+    # every ribbon's triangles lie between its two slots
+    centroid = mesh.vertices[mesh.triangles].mean(axis=1)
+    for ribbon in p.ribbons:
+        mine = centroid[mesh.ribbon_of == ribbon.index]
+        assert np.all(np.abs(mine[:, 0] - ribbon.x) < 0.5 * ribbon.width)
+
+
+def test_outer_loop_is_the_outline():
+    p = basic_precursor("square")
+    mesh = mesh_precursor(p, 1)
+    loop = mesh.vertices[mesh.outer_loop]
+    ring = shapely.Polygon(loop)
+    assert ring.exterior.is_ccw
+    assert ring.area == pytest.approx(p.polygon.area, rel=1e-9)
+
+
+def test_a_sheet_a_vertical_line_crosses_twice_is_refused():
+    # a half annulus opening to -X: a line X = 5 crosses it above and below the hole
+    t = np.linspace(0, np.pi, 60)
+    outer = np.column_stack([20 * np.sin(t), 20 * np.cos(t)])[::-1]
+    inner = np.column_stack([10 * np.sin(t), 10 * np.cos(t)])
+    outline = np.vstack([outer, inner])
+    p = build_precursor(outline, ribbon_width=1.5, cut_width=0.2, boundary_width=0.75)
+    with pytest.raises(MethodRefused, match="crosses this outline 2 times"):
+        mesh_precursor(p, 1)

@@ -1,0 +1,122 @@
+"""The 3D model of the whole sheet on a small circular sheet: shape, symmetry, report.
+
+A 14 mm circle with 1.5 mm ribbons (five ribbons) keeps each solve to seconds;
+the Fig. 1 sheets are run by ``make validate`` (bench/shell_validation.py).
+"""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+from conftest import DESIGNS
+
+from kirigami_cli.geometry.precursor import build_precursor
+from kirigami_cli.mechanics.forward import basic_outline
+from kirigami_cli.mechanics.shell import ShellModel, shell_prediction
+
+PET = {"youngs_modulus": 3500.0, "poisson": 0.38, "thickness": 0.127}
+
+
+def small_circle():
+    return build_precursor(
+        basic_outline("circle", 14.0), ribbon_width=1.5, cut_width=0.2, boundary_width=0.75
+    )
+
+
+@pytest.fixture(scope="module")
+def dome():
+    model = ShellModel(small_circle(), **PET)
+    states = [model.solve(eps) for eps in (0.1, 0.2, 0.3)]
+    return model, states, shell_prediction(model, states[-1])
+
+
+def test_circle_pops_into_a_dome_with_the_band_sinking(dome):
+    _, _, pred = dome
+    assert pred.curvature_sign == 1 and pred.gaussian_curvature > 0
+    assert np.all(pred.buckled)
+    assert np.all(pred.apex[:, 2] > 0)  # every ribbon popped up, as asked
+    # the free band leaves the grip plane: downward for a dome
+    assert pred.lift_min < -0.5 and pred.lift_max <= 1e-9
+
+
+def test_ribbons_lean_out_towards_the_grips(dome):
+    _, _, pred = dome
+    tilt = np.degrees(pred.tilt)
+    assert tilt[0] > 100 and tilt[-1] < 80
+    assert np.all(np.diff(tilt) < 0)
+    # mirror symmetry of the sheet about X = 0 holds in the solution
+    assert tilt + tilt[::-1] == pytest.approx(np.full(tilt.size, 180.0), abs=3.0)
+
+
+def test_grip_force_rises_ever_faster(dome):
+    """The J-shaped force-displacement curve of the paper's Fig. 1g."""
+    _, states, _ = dome
+    force = np.array([s.grip_force for s in states])
+    assert np.all(force > 0)
+    assert force[2] - force[1] > force[1] - force[0] > 0
+
+
+def test_pop_direction_is_the_users_and_the_mirror_costs_the_same(dome):
+    model, states, pred = dome
+    down = ShellModel(small_circle(), **PET, pop=-np.ones(len(pred.apex)))
+    state = down.solve(0.3)
+    mirrored = shell_prediction(down, state)
+    assert np.all(mirrored.apex[:, 2] < 0)
+    assert mirrored.energy == pytest.approx(pred.energy, rel=1e-6)
+    assert mirrored.apex[:, 2] == pytest.approx(-pred.apex[:, 2], abs=1e-4)
+    del model, states
+
+
+def test_same_input_same_solution():
+    a = ShellModel(small_circle(), **PET).solve(0.15)
+    b = ShellModel(small_circle(), **PET).solve(0.15)
+    assert np.array_equal(a.u, b.u)
+
+
+def test_a_clamped_end_is_stiffer_than_a_held_point():
+    point = ShellModel(small_circle(), **PET).solve(0.1)
+    clamp = ShellModel(small_circle(), **PET, grip="clamp").solve(0.1)
+    assert clamp.grip_force > point.grip_force
+
+
+def test_predict_command_writes_the_3d_report(cli, tmp_path):
+    target = tmp_path / "small.toml"
+    text = (DESIGNS / "fig1" / "circle.toml").read_text()
+    target.write_text(text.replace("radius = 15.0", "radius = 7.0"))
+    out = cli(
+        "predict", target, "--strain", "0.3", "--model", "shell", "-o", tmp_path,
+        "--format", "json,csv,ply",
+    )  # fmt: skip
+    assert out.code == 0, out.stderr
+    assert "(shell model)" in out.stdout and "dome, K > 0" in out.stdout
+    assert "grip force" in out.stdout and "boundary lift" in out.stdout
+    report = json.loads((tmp_path / "fig1-circle-pred.json").read_text())
+    shell = report["shell"]
+    assert set(shell["peak_strain"]) == {"ribbons", "boundary_band", "grip_zone"}
+    assert len(shell["ribbons"]) == report["strains"][-1]["ribbons"] == 5
+    assert shell["grip"] == {"condition": "point", "size_mm": 0.75}
+    row = report["strains"][-1]
+    assert row["grip_force_n"] > 0 and row["boundary_lift_min_mm"] < 0
+    assert row["peak_bending_strain"] == max(row["peak_strain_ribbons"], row["peak_strain_band"])
+    ply = (tmp_path / "fig1-circle-pred.ply").read_text()
+    assert f"element vertex {shell['mesh']['vertices']}" in ply
+
+
+@pytest.mark.parametrize(
+    ("args", "message"),
+    [
+        (["--mesh-refinement", "0"], "--mesh-refinement"),
+        (["--grip-size", "-1"], "--grip-size"),
+        (["--buckling"], "buckling: the buckling sequence comes from the planar models"),
+    ],
+)
+def test_bad_3d_options_are_one_line(cli, tmp_path, args, message):
+    out = cli(
+        "predict", DESIGNS / "fig1" / "circle.toml", "--strain", "0.3", "--model", "shell",
+        "-o", tmp_path, *args,
+    )  # fmt: skip
+    assert out.code == 2
+    assert len(out.error_lines) == 1 and message in out.error_lines[0]
+    assert not list(tmp_path.iterdir())
