@@ -15,7 +15,7 @@ Units: mm, MPa, N, N*mm.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
@@ -34,6 +34,10 @@ MAX_STEP = 0.05
 
 #: First step from the flat sheet.
 FIRST_STEP = 0.01
+
+#: Newton iterations of a continuation step, and of a step across a fold.
+STEP_ITERATIONS = 40
+SNAP_ITERATIONS = 400
 
 #: Smallest step before the continuation gives up.
 MIN_STEP = 1e-4
@@ -213,22 +217,29 @@ class ShellModel:
         state = max(below, key=lambda s: s.strain)
         # the first steps cross every ribbon's buckling point: start short
         step = MAX_STEP if state.strain > 0 else FIRST_STEP
+        failures = 0
         while state.strain < strain:
             target = min(strain, state.strain + step)
+            # twice failed from the same state: a fold (snap-through) lies ahead, and
+            # the next equilibrium is far away; give Newton the time to get there
+            snap = failures >= 2
             try:
-                state = self._step(state, target)
-                self.states.append(state)
+                state = self._step(state, target, SNAP_ITERATIONS if snap else STEP_ITERATIONS)
+                # only the newest state keeps its factorisation (for the next predictor)
+                self.states = [replace(s, result=None) for s in self.states] + [state]
                 # a step that took many iterations was too long for the predictor
                 step = min(MAX_STEP, step * (1.5 if state.iterations <= 8 else 0.7))
+                failures = 0
             except ConvergenceError:
                 step *= 0.5
+                failures += 1
                 if step < MIN_STEP:
                     raise DesignError(
                         f"the 3D model could not follow the sheet past eps = {state.strain:.4f}"
                     ) from None
         return state
 
-    def _step(self, state: ShellState, strain: float) -> ShellState:
+    def _step(self, state: ShellState, strain: float, max_iter: int) -> ShellState:
         e = self.energy
         u = state.u.copy()
         du_fixed = (strain - state.strain) * self._grip_dx[self.fixed]
@@ -242,7 +253,14 @@ class ShellModel:
             u[self.free] -= fac.solve(h[self.free][:, self.fixed] @ du_fixed)
         u[self.fixed] = self.grip_values(strain)[self.fixed]
         res = minimize(
-            self.total_energy, self._gradient, e.hessian, u, self.free, tol=self.force_tol
+            self.total_energy,
+            self._gradient,
+            e.hessian,
+            u,
+            self.free,
+            tol=self.force_tol,
+            max_iter=max_iter,
+            step_size=0.1 * self.precursor.ribbon_width,
         )
         g = e.gradient(res.u)
         force = float(np.sum(g[3 * self.right]))

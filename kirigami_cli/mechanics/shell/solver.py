@@ -81,6 +81,8 @@ def minimize(
     *,
     tol: float,
     max_iter: int = 80,
+    saddle_tol: float | None = None,
+    step_size: float = 0.1,
 ) -> NewtonResult:
     """Minimise ``energy`` over the unknowns ``u[free]`` (the others stay put).
 
@@ -94,6 +96,11 @@ def minimize(
     tol : float
         Converged when ``max |gradient[free]| <= tol`` at a point whose Hessian
         is positive definite.
+    saddle_tol : float, optional
+        Where the Hessian is indefinite and ``max |gradient|`` is below this
+        (default ``1e3 tol``), the step follows the most negative curvature.
+    step_size : float
+        Largest displacement of such a step (the unknowns' units).
 
     Raises
     ------
@@ -103,6 +110,7 @@ def minimize(
     u = np.array(u, dtype=float)
     e0 = energy(u)
     tau_last = 0.0
+    saddle_tol = 1e3 * tol if saddle_tol is None else saddle_tol
     for it in range(max_iter):
         g = gradient(u)[free]
         full = hessian(u)
@@ -111,6 +119,15 @@ def minimize(
         stable = fac.negative == 0
         if stable and np.max(np.abs(g)) <= tol:
             return NewtonResult(u, it, fac, full)
+        if not stable and np.max(np.abs(g)) <= saddle_tol:
+            # at (or near) a saddle, e.g. a symmetric state past a symmetry-breaking
+            # bifurcation, Newton's step has no component along the unstable mode:
+            # step down the direction of most negative curvature instead
+            moved = _negative_curvature_step(energy, u, free, h, e0, step_size)
+            if moved is not None:
+                u, e0 = moved
+                tau_last = 0.0
+                continue
         scale = sp.diags(np.maximum(np.abs(h.diagonal()), 1e-12 * np.abs(h.diagonal()).max()))
         # Levenberg-Marquardt-like shift: start from a tenth of the last one, grow it
         # tenfold until the matrix is positive definite
@@ -141,3 +158,30 @@ def minimize(
         tau_last = tau if alpha == 1.0 else max(10.0 * tau, 1e-6)
         u, e0 = trial, e1
     raise ConvergenceError(f"the 3D model did not converge in {max_iter} Newton steps")
+
+
+def _negative_curvature_step(energy, u, free, h, e0, step_size):
+    """Move along the eigenvector of the most negative eigenvalue of ``h``.
+
+    The sign is fixed by the vector itself (its largest entry positive), so the
+    result is deterministic; the length halves from ``step_size`` until the
+    energy falls. Returns ``(u, energy)`` or None if no length lowers it.
+    """
+    try:
+        vals, vecs = spla.eigsh(h, k=3, sigma=0.0, which="LM")
+    except (RuntimeError, spla.ArpackNoConvergence):
+        return None
+    k = int(np.argmin(vals))
+    if vals[k] >= 0:
+        return None
+    v = vecs[:, k]
+    v = v * np.sign(v[np.argmax(np.abs(v))]) / np.max(np.abs(v))
+    alpha = step_size
+    while alpha > 1e-6 * step_size:
+        trial = u.copy()
+        trial[free] += alpha * v
+        e1 = energy(trial)
+        if np.isfinite(e1) and e1 < e0:
+            return trial, e1
+        alpha *= 0.5
+    return None
