@@ -65,7 +65,11 @@ def test_pop_direction_is_the_users_and_the_mirror_costs_the_same(dome):
     mirrored = shell_prediction(down, state)
     assert np.all(mirrored.apex[:, 2] < 0)
     assert mirrored.energy == pytest.approx(pred.energy, rel=1e-6)
-    assert mirrored.apex[:, 2] == pytest.approx(-pred.apex[:, 2], abs=1e-4)
+    # the mirror image in z, possibly also in x (the two halves of a state that
+    # broke the sheet's left-right symmetry are equally good)
+    up = pred.apex[:, 2]
+    gap = min(np.max(np.abs(mirrored.apex[:, 2] + up)), np.max(np.abs(mirrored.apex[::-1, 2] + up)))
+    assert gap < 1e-4
     del model, states
 
 

@@ -168,7 +168,9 @@ def _negative_curvature_step(energy, u, free, h, e0, step_size):
     energy falls. Returns ``(u, energy)`` or None if no length lowers it.
     """
     try:
-        vals, vecs = spla.eigsh(h, k=3, sigma=0.0, which="LM")
+        # a fixed start vector: ARPACK's default is random, and so would be the result
+        start = np.linspace(1.0, 2.0, h.shape[0])
+        vals, vecs = spla.eigsh(h, k=3, sigma=0.0, which="LM", v0=start)
     except (RuntimeError, spla.ArpackNoConvergence):
         return None
     k = int(np.argmin(vals))
