@@ -11,7 +11,8 @@ DESIGNS  := $(wildcard designs/*.toml)
 OUTPUTS  := $(patsubst designs/%.toml,$(OUT)/%.json,$(DESIGNS))
 SOURCES  := $(shell find kirigami_cli -name '*.py')
 
-.PHONY: demo designs test stress lint format bench clean speed-accuracy fig3 golden
+.PHONY: demo designs test stress lint format bench clean speed-accuracy fig3 golden \
+	shell-refinement fig1-forces validate
 
 demo: designs
 
@@ -71,3 +72,19 @@ speed-accuracy: $(STAMP)
 fig3: $(STAMP)
 	mkdir -p $(OUT)
 	$(BIN)/python bench/fig3_curvature.py $(OUT)/fig3.png $(OUT)/fig3.csv
+
+# The 3D model (docs/shell-model.md), each a few minutes to tens of minutes:
+# its refinement study on the Fig. 1 circle at eps = 0.30, the force against grip
+# displacement of the three Fig. 1 sheets (the paper's Fig. 1g), and the validation
+# table of every model beside PyElastica's rod network (validate-engine first).
+shell-refinement: $(STAMP)
+	$(BIN)/python bench/shell_refinement.py --levels 1,2,3 $(OUT)/shell-refinement
+
+fig1-forces: $(STAMP)
+	$(BIN)/python bench/fig1_forces.py $(OUT)/fig1-forces
+
+validate: $(STAMP) validate-engine
+	$(BIN)/python bench/shell_validation.py --engine $(OUT)/validation/engine_fig1.json \
+		$(OUT)/validation/fig1-models
+
+include bench/engine.mk

@@ -23,12 +23,18 @@ import csv
 import math
 import sys
 import time
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
 
 from kirigami_cli.mechanics.forward import PAPER_SHEET, basic_precursor
-from kirigami_cli.mechanics.shell import ShellModel, shell_prediction
+from kirigami_cli.mechanics.shell import ShellModel, ShellState, shell_prediction
+
+#: Where to keep each solution (unknowns as .npy), and whether to measure kept
+#: solutions again instead of solving (``--reuse``); set by main.
+SAVE: Path | None = None
+REUSE = False
 
 QUANTITIES = (
     "apex_z_centre_mm",
@@ -36,6 +42,8 @@ QUANTITIES = (
     "apex_z_max_mm",
     "peak_strain_ribbons",
     "peak_strain_band",
+    "peak_strain_caps",
+    "peak_strain_tips",
     "lift_min_mm",
     "k_r2",
     "grip_force_n",
@@ -46,20 +54,32 @@ def measure(kind: str, strain: float, refinement: int) -> dict:
     """Solve one sheet at one refinement; the row of the table."""
     start = time.perf_counter()
     model = ShellModel(basic_precursor(kind), refinement=refinement, **PAPER_SHEET)
-    pred = shell_prediction(model, model.solve(strain))
-    seconds = time.perf_counter() - start
+    saved = SAVE.with_name(f"{SAVE.name}-{kind}-r{refinement}.npy") if SAVE else None
+    if REUSE and saved is not None and saved.exists():
+        # a solution kept by an earlier run (its time is in that run's table)
+        state = ShellState(strain, np.load(saved), math.nan, 0)
+        state = replace(state, grip_force=model.reaction(state.u))
+        seconds = math.nan
+    else:
+        state = model.solve(strain)
+        seconds = time.perf_counter() - start
+        if saved is not None:
+            np.save(saved, state.u)
+    pred = shell_prediction(model, state)
     z = pred.apex[:, 2]
     centre = int(np.argmin(np.abs(pred.ribbon_x_rest - model.x_centre)))
     return {
         "refinement": refinement,
         "vertices": pred.vertices,
-        "seconds": round(seconds, 2),
+        "seconds": round(seconds, 2) if math.isfinite(seconds) else None,
         "newton_iterations": pred.newton_iterations,
         "apex_z_centre_mm": float(z[centre]),
         "apex_z_outer_mm": float(0.5 * (z[0] + z[-1])),
         "apex_z_max_mm": float(z.max()),
         "peak_strain_ribbons": pred.peak_ribbons.value,
         "peak_strain_band": pred.peak_band.value,
+        "peak_strain_caps": pred.peak_caps.value,
+        "peak_strain_tips": pred.peak_tips.value,
         "lift_min_mm": pred.lift_min,
         "k_r2": pred.gaussian_curvature * (0.5 * model.x_span) ** 2,
         "grip_force_n": pred.grip_force,
@@ -99,7 +119,13 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--kind", default="circle", choices=["circle", "square", "biconcave"])
     ap.add_argument("--strain", type=float, default=0.3)
     ap.add_argument("--levels", default="1,2,3")
+    ap.add_argument(
+        "--reuse", action="store_true", help="measure the solutions an earlier run kept"
+    )
     args = ap.parse_args(argv)
+    global SAVE, REUSE
+    SAVE, REUSE = args.out, args.reuse
+    args.out.parent.mkdir(parents=True, exist_ok=True)
     rows = []
     for level in (int(v) for v in args.levels.split(",")):
         rows.append(measure(args.kind, args.strain, level))

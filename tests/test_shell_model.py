@@ -98,7 +98,13 @@ def test_predict_command_writes_the_3d_report(cli, tmp_path):
     assert "grip force" in out.stdout and "boundary lift" in out.stdout
     report = json.loads((tmp_path / "fig1-circle-pred.json").read_text())
     shell = report["shell"]
-    assert set(shell["peak_strain"]) == {"ribbons", "boundary_band", "grip_zone"}
+    assert set(shell["peak_strain"]) == {
+        "ribbons",
+        "boundary_band",
+        "caps",
+        "grip_zone",
+        "slit_tips",
+    }
     assert len(shell["ribbons"]) == report["strains"][-1]["ribbons"] == 5
     assert shell["grip"] == {"condition": "point", "size_mm": 0.75}
     row = report["strains"][-1]

@@ -262,6 +262,8 @@ class ShellModel:
             max_iter=max_iter,
             step_size=0.1 * self.precursor.ribbon_width,
         )
-        g = e.gradient(res.u)
-        force = float(np.sum(g[3 * self.right]))
-        return ShellState(strain, res.u, force, res.iterations, res)
+        return ShellState(strain, res.u, self.reaction(res.u), res.iterations, res)
+
+    def reaction(self, u: np.ndarray) -> float:
+        """Force (N) the right grip pulls with along X in the state ``u``."""
+        return float(np.sum(self.energy.gradient(u)[3 * self.right]))

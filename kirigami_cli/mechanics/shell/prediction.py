@@ -22,11 +22,16 @@ from kirigami_cli.mechanics import elastica, surface
 from kirigami_cli.mechanics.shell.model import ShellModel, ShellState
 from kirigami_cli.tolerances import BUCKLED_RTOL, K_ZERO_TOL
 
-__all__ = ["GRIP_ZONE", "PeakStrain", "ShellPrediction", "shell_prediction"]
+__all__ = ["GRIP_ZONE", "TIP_ZONE", "PeakStrain", "ShellPrediction", "shell_prediction"]
 
 #: The grip zone: within this many grip sizes of a held vertex. Its strain is the
 #: idealised jaw's (a rigid edge), reported apart from the sheet's.
 GRIP_ZONE = 3.0
+
+#: The slit-tip zones: within this many boundary widths of a slit's end. A slit
+#: is a crack to a plate model, and the strain at its tip is singular: reported
+#: apart, as mesh-dependent (a laser-cut slit's rounded end caps it).
+TIP_ZONE = 1.0
 
 
 @dataclass(frozen=True)
@@ -94,7 +99,9 @@ class ShellPrediction:
     curvature_sign: int
     peak_ribbons: PeakStrain
     peak_band: PeakStrain
+    peak_caps: PeakStrain
     peak_grip: PeakStrain
+    peak_tips: PeakStrain
     lift_min: float
     lift_max: float
     lift_min_at: tuple[float, float]
@@ -118,8 +125,10 @@ class ShellPrediction:
 
     @property
     def peak_bending_strain(self) -> float:
-        """Peak principal strain over the whole sheet outside the grip zone (ribbons
-        and band, membrane plus bending): what the material check uses."""
+        """Peak principal strain in the ribbons and the boundary band, away from the
+        grips and the slit tips (membrane plus bending): what the material check
+        uses. The caps, the grip zone and the tips are reported apart: their peaks
+        depend on the grip and the mesh (docs/shell-model.md)."""
         return max(self.peak_ribbons.value, self.peak_band.value)
 
     @property
@@ -206,7 +215,9 @@ class ShellPrediction:
             "peak_strain": {
                 "ribbons": self.peak_ribbons.as_dict(),
                 "boundary_band": self.peak_band.as_dict(),
+                "caps": self.peak_caps.as_dict(),
                 "grip_zone": self.peak_grip.as_dict(),
+                "slit_tips": self.peak_tips.as_dict(),
             },
             "boundary_lift_mm": {
                 "min": self.lift_min,
@@ -318,9 +329,22 @@ def shell_prediction(model: ShellModel, state: ShellState) -> ShellPrediction:
     held = rest[np.concatenate([model.left, model.right])]
     near = np.min(np.hypot(*(centroid[:, None, :] - held[None, :, :]).transpose(2, 0, 1)), axis=1)
     at_grip = near <= GRIP_ZONE * model.grip_size
-    peak_r = _peak(strain_top, strain_bottom, membrane, bending, centroid, in_ribbon & ~at_grip)
-    peak_b = _peak(strain_top, strain_bottom, membrane, bending, centroid, ~in_ribbon & ~at_grip)
+    # a slit's end is a crack tip: the strain there grows without bound as the mesh
+    # is refined (as h^-1/2, measured), so the peaks away from the tips are reported
+    # apart from the tips' own
+    ends = np.array([(s.x, y) for s in model.precursor.slits for y in (s.y_start, s.y_end)])
+    to_tip = np.min(np.hypot(*(centroid[:, None, :] - ends[None, :, :]).transpose(2, 0, 1)), axis=1)
+    at_tip = (to_tip <= TIP_ZONE * model.precursor.boundary_width) & ~at_grip
+    away = ~at_grip & ~at_tip
+    slits = model.precursor.slits
+    half_cut = 0.5 * model.precursor.cut_width
+    in_cap = (centroid[:, 0] < slits[0].x - half_cut) | (centroid[:, 0] > slits[-1].x + half_cut)
+    band = ~in_ribbon & ~in_cap
+    peak_r = _peak(strain_top, strain_bottom, membrane, bending, centroid, in_ribbon & away)
+    peak_b = _peak(strain_top, strain_bottom, membrane, bending, centroid, band & away)
+    peak_c = _peak(strain_top, strain_bottom, membrane, bending, centroid, in_cap & away)
     peak_g = _peak(strain_top, strain_bottom, membrane, bending, centroid, at_grip)
+    peak_t = _peak(strain_top, strain_bottom, membrane, bending, centroid, at_tip)
     rib_peak = np.zeros(n_r)
     np.maximum.at(rib_peak, mesh.ribbon_of[in_ribbon], bending[in_ribbon])
 
@@ -351,7 +375,9 @@ def shell_prediction(model: ShellModel, state: ShellState) -> ShellPrediction:
         curvature_sign=sign,
         peak_ribbons=peak_r,
         peak_band=peak_b,
+        peak_caps=peak_c,
         peak_grip=peak_g,
+        peak_tips=peak_t,
         lift_min=float(z[lo]),
         lift_max=float(z[hi]),
         lift_min_at=(float(rest[loop[lo], 0]), float(rest[loop[lo], 1])),

@@ -184,6 +184,14 @@ def _negative_curvature_step(energy, u, free, h, e0, step_size):
         trial[free] += alpha * v
         e1 = energy(trial)
         if np.isfinite(e1) and e1 < e0:
+            # downhill: go on doubling while the energy keeps falling
+            while alpha < 16.0 * step_size:
+                longer = u.copy()
+                longer[free] += 2.0 * alpha * v
+                e2 = energy(longer)
+                if not (np.isfinite(e2) and e2 < e1):
+                    break
+                trial, e1, alpha = longer, e2, 2.0 * alpha
             return trial, e1
         alpha *= 0.5
     return None
