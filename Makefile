@@ -87,4 +87,4 @@ validate: $(STAMP) validate-engine
 	$(BIN)/python bench/shell_validation.py --engine $(OUT)/validation/engine_fig1.json \
 		$(OUT)/validation/fig1-models
 
-include bench/engine.mk
+-include bench/engine.mk
