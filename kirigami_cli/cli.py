@@ -349,7 +349,15 @@ def _strains(value: str) -> list[float]:
     default=defaults.MODEL,
     show_default=True,
     help="Forward model: planar, with the boundary an inextensible elastic rod (energy) or "
-    "the affine map (kinematic); or the 3D model of the whole sheet (shell).",
+    "the affine map (kinematic); the 3D model of the whole sheet (shell); or auto, the "
+    "cheapest whose known error is within --tolerance.",
+)
+@click.option(
+    "--tolerance",
+    type=float,
+    default=defaults.TOLERANCE,
+    show_default=True,
+    help="--model auto: largest known error accepted (% of the sheet's length).",
 )
 @_output_dir
 @click.option(
@@ -413,6 +421,7 @@ def predict(
     mesh_refinement,
     grip,
     grip_size,
+    tolerance,
     quiet,
 ):
     """Predict the 3D shape SOURCE takes when stretched.
@@ -442,6 +451,7 @@ def predict(
         check_optional(value, _flag(name), hi=MAX_SIZE)
     check_number(mesh_refinement, "--mesh-refinement", integer=True, lo=1, hi=MAX_REFINEMENT)
     check_optional(grip_size, "--grip-size", hi=MAX_SIZE)
+    check_number(tolerance, "--tolerance", lo=0.0, hi=100.0)
     strains = _strains(strain_text) if strain_text is not None else None
     with _as_options("strain", "material", "buckling", units="--dxf-units"):
         run = run_prediction(
@@ -457,6 +467,7 @@ def predict(
             refinement=mesh_refinement,
             grip=grip,
             grip_size=grip_size,
+            tolerance=tolerance,
         )
     files = run.files(output_dir, chosen)
     write_outputs(files)

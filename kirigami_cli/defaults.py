@@ -74,8 +74,17 @@ PREDICT_OUTPUTS = ("ply", "csv", "png", "json")
 #: Forward models of ``kirigami predict``: the planar ones, whose boundary is an
 #: inextensible elastic rod (energy) or the affine image of the flat one
 #: (kinematic), and the 3D model of the whole sheet (shell).
-MODELS = ("energy", "kinematic", "shell")
+MODELS = ("energy", "kinematic", "shell", "auto")
 MODEL = "energy"
+
+#: Each model's known error: the largest apex-height difference from the 3D
+#: model at its finest setting, % of the sheet's length, over the sheets of
+#: ``bench/fidelity.py`` (README, "The fidelity ladder"). ``--model auto`` takes
+#: the cheapest model whose known error is within ``--tolerance``.
+KNOWN_ERROR = {"kinematic": 10.0, "energy": 9.4, "shell": 0.5}
+
+#: Cheapest first.
+LADDER = ("kinematic", "energy", "shell")
 
 #: The 3D model's mesh refinement (each ribbon 2 x this many elements wide).
 MESH_REFINEMENT = 1

@@ -17,6 +17,7 @@ from conftest import DESIGNS
 
 from kirigami_cli.app.predict_run import run_prediction
 from kirigami_cli.app.sources import load_source
+from kirigami_cli.defaults import KNOWN_ERROR
 from kirigami_cli.design.verify import compare
 from kirigami_cli.errors import InputError
 from kirigami_cli.mechanics import forward
@@ -107,6 +108,7 @@ def test_report_of_a_precursor_sweep(sweep_run):
     assert list(report) == [
         "name",
         "model",
+        "model_known_error_pct",
         "material",
         "thickness_mm",
         "design_strain",
@@ -115,6 +117,7 @@ def test_report_of_a_precursor_sweep(sweep_run):
         "warnings",
     ]
     assert report["name"] == "fig1-circle" and report["model"] == "energy"
+    assert report["model_known_error_pct"] == KNOWN_ERROR["energy"]
     assert report["material"] == "PET" and report["thickness_mm"] == 0.127
     assert report["design_strain"] is None
     assert report["strains"] == sweep_run.table()

@@ -130,3 +130,27 @@ def test_bad_3d_options_are_one_line(cli, tmp_path, args, message):
     assert out.code == 2
     assert len(out.error_lines) == 1 and message in out.error_lines[0]
     assert not list(tmp_path.iterdir())
+
+
+def test_auto_takes_the_cheapest_model_within_the_tolerance():
+    from kirigami_cli.app.predict_run import pick_model
+    from kirigami_cli.defaults import KNOWN_ERROR, LADDER
+
+    assert pick_model(100.0) == LADDER[0]
+    assert pick_model(0.0) == "shell"
+    for tol in (0.1, 1.0, 5.0, 9.5, 20.0):
+        picked = pick_model(tol)
+        cheaper = LADDER[: LADDER.index(picked)]
+        assert all(KNOWN_ERROR[m] > tol for m in cheaper)
+        assert KNOWN_ERROR[picked] <= tol or picked == "shell"
+
+
+def test_predict_auto_says_what_it_picked(cli, tmp_path):
+    out = cli(
+        "predict", DESIGNS / "fig1" / "circle.toml", "--strain", "0.3", "--model", "auto",
+        "--tolerance", "50", "-o", tmp_path, "--format", "json",
+    )  # fmt: skip
+    assert out.code == 0, out.stderr
+    assert "(kinematic model)" in out.stdout and "--model auto picked kinematic" in out.stdout
+    report = json.loads((tmp_path / "fig1-circle-pred.json").read_text())
+    assert report["model"] == "kinematic" and report["model_known_error_pct"] > 0

@@ -12,7 +12,15 @@ from typing import TYPE_CHECKING, Any, cast
 import numpy as np
 
 from kirigami_cli.app.sources import Source, load_source
-from kirigami_cli.defaults import BOUNDARY_SAMPLES, GRIP, MESH_REFINEMENT, MODEL
+from kirigami_cli.defaults import (
+    BOUNDARY_SAMPLES,
+    GRIP,
+    KNOWN_ERROR,
+    LADDER,
+    MESH_REFINEMENT,
+    MODEL,
+    TOLERANCE,
+)
 from kirigami_cli.design.verify import Verification, compare
 from kirigami_cli.errors import InputError
 from kirigami_cli.mechanics import forward
@@ -46,10 +54,16 @@ class PredictionRun:
     predictions: tuple[AnyPrediction, ...] = field(repr=False)
     buckling: BucklingSequence | None = field(default=None, repr=False)
     check: Verification | None = field(default=None, repr=False)
+    auto: bool = False
 
     @property
     def last(self) -> AnyPrediction:
         return self.predictions[-1]
+
+    @property
+    def _peak_name(self) -> str:
+        # the 3D model's peak is the whole strain (membrane and bending) of ribbons and band
+        return "peak strain" if self.model == "shell" else "peak bending strain"
 
     @property
     def warnings(self) -> tuple[str, ...]:
@@ -63,13 +77,13 @@ class PredictionRun:
         level = mat.strain_level(peak)
         if level == "limit":
             out.append(
-                f"peak bending strain {100 * peak:.3g} % {where} is past the {mat.name} limit "
+                f"{self._peak_name} {100 * peak:.3g} % {where} is past the {mat.name} limit "
                 f"of {100 * mat.limit_strain:g} %: ribbons would crease or tear (is the "
                 "thickness right?)"
             )
         elif level == "allowable":
             out.append(
-                f"peak bending strain {100 * peak:.3g} % {where} is above the {mat.name} "
+                f"{self._peak_name} {100 * peak:.3g} % {where} is above the {mat.name} "
                 f"allowable {100 * mat.allowable_strain:g} %: {mat.overstrain}"
             )
         return tuple(out)
@@ -109,6 +123,7 @@ class PredictionRun:
         out = {
             "name": self.source.name,
             "model": self.model,
+            "model_known_error_pct": KNOWN_ERROR[self.model],
             "material": self.source.material.name,
             "thickness_mm": self.source.thickness,
             "design_strain": self.source.design_strain,
@@ -164,16 +179,22 @@ class PredictionRun:
 
     def summary(self) -> str:
         p = self.last
+        picked = (
+            f"  --model auto picked {self.model}: known error {KNOWN_ERROR[self.model]:g} % "
+            "of length (the cheapest within --tolerance, or the 3D model)"
+        )
         sign = {1: "dome, K > 0", 0: "cylinder, K ~ 0", -1: "saddle, K < 0"}[p.curvature_sign]
         rows = self.table()
         lines = [
             f"{self.source.name}: eps = {p.strain:.4f} ({self.model} model): K = "
             f"{p.gaussian_curvature:+.3e} 1/mm^2 "
             f"({sign}, K R^2 = {rows[-1]['normalised_curvature']:+.3f})",
-            f"  peak bending strain {100 * p.peak_bending_strain:.2f} %, "
+            f"  {self._peak_name} {100 * p.peak_bending_strain:.2f} %, "
             f"{rows[-1]['buckled_ribbons']}/{rows[-1]['ribbons']} ribbons buckled, "
             f"max apex {rows[-1]['max_apex_height_mm']:.2f} mm",
         ]
+        if self.auto:
+            lines.append(picked)
         if self.model == "shell":
             p = cast("ShellPrediction", p)
             r, b = p.peak_ribbons, p.peak_band
@@ -212,6 +233,15 @@ def _sweep_csv(rows: list[dict]) -> str:
     return "\n".join(lines) + "\n"
 
 
+def pick_model(tolerance: float) -> str:
+    """The cheapest model of the ladder whose known error is within ``tolerance`` (%);
+    the 3D model if none is."""
+    for name in LADDER:
+        if KNOWN_ERROR[name] <= tolerance:
+            return name
+    return LADDER[-1]
+
+
 def _shell_sweep(src: Source, strains, refinement, grip, grip_size) -> list:
     from kirigami_cli.mechanics.shell import ShellModel, shell_prediction
 
@@ -241,11 +271,14 @@ def run_prediction(
     refinement: int = MESH_REFINEMENT,
     grip: str = GRIP,
     grip_size: float | None = None,
+    tolerance: float = TOLERANCE,
 ) -> PredictionRun:
     """Load ``path`` and predict it at ``strains`` (default: the design's eps_re).
 
     ``dxf_units`` replaces a DXF's ``$INSUNITS`` (``"mm"``, ``"in"``, ...).
     ``refinement``, ``grip`` and ``grip_size`` set up the 3D model (``model="shell"``).
+    ``model="auto"`` takes the cheapest model whose known error (``KNOWN_ERROR``,
+    % of length) is within ``tolerance``.
 
     Raises
     ------
@@ -265,8 +298,11 @@ def run_prediction(
         if src.design_strain is None:
             raise InputError("a DXF has no design strain: give one", field="strain")
         strains = [src.design_strain]
+    chosen = model
+    if model == "auto":
+        chosen = pick_model(tolerance)
     kwargs: dict[str, Any] = {
-        "model": model,
+        "model": chosen,
         "youngs_modulus": src.material.youngs_modulus,
         "poisson": src.material.poisson,
         "thickness": src.thickness,
@@ -276,7 +312,7 @@ def run_prediction(
     # Continuation runs upward in strain; results are returned in the order asked.
     ascending = [strains[i] for i in order]
     swept: tuple[AnyPrediction, ...]
-    if model == "shell":
+    if chosen == "shell":
         if buckling:
             raise InputError(
                 "the buckling sequence comes from the planar models: use --model energy",
@@ -293,4 +329,4 @@ def run_prediction(
     # A target describes the sheet at its design strain only: compare there.
     at_design = src.design_strain is not None and preds[-1].strain == src.design_strain
     check = compare(src.target, preds[-1]) if src.target is not None and at_design else None
-    return PredictionRun(src, model, tuple(preds), seq, check)
+    return PredictionRun(src, chosen, tuple(preds), seq, check, auto=model == "auto")
