@@ -25,7 +25,8 @@ from pathlib import Path
 
 import numpy as np
 
-from kirigami_cli.mechanics.forward import PAPER_SHEET, basic_precursor, sweep
+from kirigami_cli.errors import DesignError
+from kirigami_cli.mechanics.forward import PAPER_SHEET, basic_precursor, predict
 from kirigami_cli.mechanics.shell import ShellModel
 
 #: Each sheet's Fig. 1 strain, and how far past it the curve goes.
@@ -41,9 +42,16 @@ def shell_curve(kind: str, top: float, refinement: int) -> list[tuple[float, flo
 
 
 def energy_curve(kind: str, top: float, count: int = 41) -> list[tuple[float, float]]:
-    """(strain, dE/d(displacement)) of the planar energy model."""
-    strains = np.linspace(0.0, top, count)
-    preds = sweep(basic_precursor(kind), strains, **PAPER_SHEET)
+    """(strain, dE/d(displacement)) of the planar energy model, as far as it reaches
+    (its inextensible boundary is pulled straight at some strain)."""
+    preds = []
+    for eps in np.linspace(0.0, top, count):
+        try:
+            preds.append(predict(basic_precursor(kind), eps, start=preds[-1] if preds else None,
+                                 **PAPER_SHEET))  # fmt: skip
+        except DesignError:
+            break
+    strains = np.array([p.strain for p in preds])
     energy = np.array([p.energy for p in preds])
     span = float(np.ptp(basic_precursor(kind).outline[:, 0]))
     force = np.gradient(energy, strains * span)

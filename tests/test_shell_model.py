@@ -154,3 +154,17 @@ def test_predict_auto_says_what_it_picked(cli, tmp_path):
     assert "(kinematic model)" in out.stdout and "--model auto picked kinematic" in out.stdout
     report = json.loads((tmp_path / "fig1-circle-pred.json").read_text())
     assert report["model"] == "kinematic" and report["model_known_error_pct"] > 0
+
+
+def test_a_clamp_that_holds_the_caps_reports_them_empty(cli, tmp_path):
+    target = tmp_path / "small.toml"
+    text = (DESIGNS / "fig1" / "circle.toml").read_text()
+    target.write_text(text.replace("radius = 15.0", "radius = 7.0"))
+    out = cli(
+        "predict", target, "--strain", "0.1", "--model", "shell", "--grip", "clamp",
+        "--grip-size", "2.5", "-o", tmp_path, "--format", "json",
+    )  # fmt: skip
+    assert out.code == 0, out.stderr
+    caps = json.loads((tmp_path / "fig1-circle-pred.json").read_text())["shell"]["peak_strain"]
+    assert caps["caps"]["x_mm"] is None and caps["caps"]["strain"] == 0.0
+    assert caps["ribbons"]["x_mm"] is not None

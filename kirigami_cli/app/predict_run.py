@@ -199,8 +199,8 @@ class PredictionRun:
             p = cast("ShellPrediction", p)
             r, b = p.peak_ribbons, p.peak_band
             lines += [
-                f"  peak strain: ribbons {100 * r.value:.2f} % at ({r.x:.1f}, {r.y:.1f}) mm, "
-                f"boundary band {100 * b.value:.2f} % at ({b.x:.1f}, {b.y:.1f}) mm",
+                f"  peak strain: ribbons {100 * r.value:.2f} %{_at(r)}, "
+                f"boundary band {100 * b.value:.2f} %{_at(b)}",
                 f"  boundary lift {p.lift_min:+.2f} .. {p.lift_max:+.2f} mm, grip force "
                 f"{p.grip_force:.3g} N ({p.grip} grip), mesh of {p.vertices} vertices",
             ]
@@ -221,6 +221,10 @@ class PredictionRun:
                 f"({e.score:.2f} % of length), rms {e.backbone_rms:.3g} mm"
             )
         return "\n".join(lines)
+
+
+def _at(peak) -> str:
+    return "" if peak.x is None else f" at ({peak.x:.1f}, {peak.y:.1f}) mm"
 
 
 def _sweep_csv(rows: list[dict]) -> str:

@@ -24,8 +24,8 @@ from kirigami_cli.tolerances import BUCKLED_RTOL, K_ZERO_TOL
 
 __all__ = ["GRIP_ZONE", "TIP_ZONE", "PeakStrain", "ShellPrediction", "shell_prediction"]
 
-#: The grip zone: within this many grip sizes of a held vertex. Its strain is the
-#: idealised jaw's (a rigid edge), reported apart from the sheet's.
+#: The grip zone: within this many boundary widths of a held vertex. Its strain is
+#: the idealised jaw's (a rigid edge), reported apart from the sheet's.
 GRIP_ZONE = 3.0
 
 #: The slit-tip zones: within this many boundary widths of a slit's end. A slit
@@ -42,9 +42,10 @@ class PeakStrain:
     ----------
     value : float
         Largest absolute principal strain over both surfaces (dimensionless).
-    x, y : float
-        Where, in precursor coordinates (mm): the triangle's centroid.
-    surface : str
+    x, y : float or None
+        Where, in precursor coordinates (mm): the triangle's centroid (None where
+        the region is empty).
+    surface : str or None
         ``"top"`` (+z side of the flat sheet) or ``"bottom"``.
     membrane, bending : float
         The same triangle's largest absolute principal membrane strain and its
@@ -52,9 +53,9 @@ class PeakStrain:
     """
 
     value: float
-    x: float
-    y: float
-    surface: str
+    x: float | None
+    y: float | None
+    surface: str | None
     membrane: float
     bending: float
 
@@ -234,8 +235,8 @@ class ShellPrediction:
 def _peak(strain_top, strain_bottom, membrane, bending, centroid, mask) -> PeakStrain:
     """Largest absolute principal strain over the triangles in ``mask``."""
     idx = np.flatnonzero(mask)
-    if idx.size == 0:
-        return PeakStrain(0.0, math.nan, math.nan, "top", 0.0, 0.0)
+    if idx.size == 0:  # no such region (a clamp that holds the whole cap, say)
+        return PeakStrain(0.0, None, None, None, 0.0, 0.0)
     top = np.max(np.abs(np.linalg.eigvalsh(strain_top[idx])), axis=1)
     bottom = np.max(np.abs(np.linalg.eigvalsh(strain_bottom[idx])), axis=1)
     both = np.maximum(top, bottom)
@@ -324,11 +325,11 @@ def shell_prediction(model: ShellModel, state: ShellState) -> ShellPrediction:
     centroid = rest[mesh.triangles].mean(axis=1)
     in_ribbon = mesh.ribbon_of >= 0
     # a rigid jaw's edge is a stress singularity of the model, not of the sheet, and
-    # its field dies out within a few jaw sizes (Saint-Venant): the grip zone, within
-    # GRIP_ZONE grip sizes of a held vertex, is reported on its own
+    # its field dies out within a few band widths of the jaw's edge (Saint-Venant):
+    # the grip zone, within GRIP_ZONE band widths of a held vertex, is reported apart
     held = rest[np.concatenate([model.left, model.right])]
     near = np.min(np.hypot(*(centroid[:, None, :] - held[None, :, :]).transpose(2, 0, 1)), axis=1)
-    at_grip = near <= GRIP_ZONE * model.grip_size
+    at_grip = near <= GRIP_ZONE * model.precursor.boundary_width
     # a slit's end is a crack tip: the strain there grows without bound as the mesh
     # is refined (as h^-1/2, measured), so the peaks away from the tips are reported
     # apart from the tips' own
