@@ -12,7 +12,7 @@ OUTPUTS  := $(patsubst designs/%.toml,$(OUT)/%.json,$(DESIGNS))
 SOURCES  := $(shell find kirigami_cli -name '*.py')
 
 .PHONY: demo designs test stress lint format bench clean speed-accuracy fig3 golden \
-	shell-refinement fig1-forces validate
+	shell-refinement fig1-forces validate fidelity
 
 demo: designs
 
@@ -82,6 +82,11 @@ shell-refinement: $(STAMP)
 
 fig1-forces: $(STAMP)
 	$(BIN)/python bench/fig1_forces.py $(OUT)/fig1-forces
+
+# Time against error of every model (the 3D model at refinement 2 the reference);
+# writes out/fidelity.{csv,png}: copy them to docs/ on purpose.
+fidelity: $(STAMP)
+	$(BIN)/python bench/fidelity.py --reference 2 --sheets circle,square $(OUT)/fidelity
 
 validate: $(STAMP) validate-engine
 	$(BIN)/python bench/shell_validation.py --engine $(OUT)/validation/engine_fig1.json \

@@ -69,7 +69,16 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("out", type=Path, help="output path without extension")
     ap.add_argument("--reference", type=int, default=2)
     ap.add_argument("--sheets", default="circle,square,droplet")
+    ap.add_argument("--chart-only", action="store_true", help="redraw OUT.png from OUT.csv")
     args = ap.parse_args(argv)
+    if args.chart_only:
+        with open(args.out.with_suffix(".csv"), newline="") as fh:
+            rows = [
+                {k: (v if k in ("sheet", "model") else float(v)) for k, v in r.items()}
+                for r in csv.DictReader(fh)
+            ]
+        chart(rows, args.out.with_suffix(".png"), args.reference)
+        return 0
     rows = []
     for name in args.sheets.split(","):
         precursor, strain, material = sheet(name)
@@ -122,7 +131,7 @@ def chart(rows, path: Path, reference: int) -> None:
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
-    from matplotlib.ticker import LogFormatterMathtext
+    from matplotlib.ticker import FuncFormatter, LogLocator
 
     fig, ax = plt.subplots(figsize=(7, 4.5))
     markers = {"kinematic": "s", "energy": "o"}
@@ -136,7 +145,11 @@ def chart(rows, path: Path, reference: int) -> None:
         ax.annotate(f"{r['sheet']}: {r['model']}", (r["seconds"], r["apex_error_pct"]), fontsize=7)
     ax.set_xscale("log")
     ax.set_yscale("log")
-    ax.xaxis.set_major_formatter(LogFormatterMathtext())
+    plain = FuncFormatter(lambda v, _: f"{v:g}")
+    for axis in (ax.xaxis, ax.yaxis):
+        axis.set_major_locator(LogLocator(subs=(1.0, 2.0, 5.0)))
+        axis.set_major_formatter(plain)
+        axis.set_minor_formatter(FuncFormatter(lambda v, _: ""))
     ax.set_xlabel("time of one prediction from flat (s)")
     ax.set_ylabel("largest apex-height error (% of length)")
     ax.set_title(

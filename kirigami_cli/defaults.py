@@ -78,10 +78,13 @@ MODELS = ("energy", "kinematic", "shell", "auto")
 MODEL = "energy"
 
 #: Each model's known error: the largest apex-height difference from the 3D
-#: model at its finest setting, % of the sheet's length, over the sheets of
-#: ``bench/fidelity.py`` (README, "The fidelity ladder"). ``--model auto`` takes
-#: the cheapest model whose known error is within ``--tolerance``.
-KNOWN_ERROR = {"kinematic": 10.0, "energy": 9.4, "shell": 0.5}
+#: model at refinement 2, % of the sheet's length, over the Fig. 1 circle (0.30)
+#: and square (0.65), measured by ``make fidelity`` (README, "The fidelity
+#: ladder"). The 3D model's own (refinement 1 against 2) is the square's: held at
+#: two points it rolls about its grip axis, a different way on each mesh.
+#: ``--model auto`` takes the cheapest model whose known error is within
+#: ``--tolerance``, and the 3D model when none is.
+KNOWN_ERROR = {"kinematic": 10.5, "energy": 9.8, "shell": 24.2}
 
 #: Cheapest first.
 LADDER = ("kinematic", "energy", "shell")
