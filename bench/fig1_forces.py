@@ -62,7 +62,13 @@ def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("out", type=Path, help="output path without extension")
     ap.add_argument("--refinement", type=int, default=1)
+    ap.add_argument("--chart-only", action="store_true", help="redraw OUT.png from OUT.csv")
     args = ap.parse_args(argv)
+    if args.chart_only:
+        with open(args.out.with_suffix(".csv"), newline="") as fh:
+            rows = [(r[0], r[1], *map(float, r[2:])) for r in list(csv.reader(fh))[1:]]
+        chart(rows, args.out.with_suffix(".png"), args.refinement)
+        return 0
     rows = []
     for kind, strain in SHEETS.items():
         span = float(np.ptp(basic_precursor(kind).outline[:, 0]))
@@ -90,24 +96,31 @@ def chart(rows, path: Path, refinement: int) -> None:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    fig, ax = plt.subplots(figsize=(7, 4.5))
+    fig, axes = plt.subplots(1, 2, figsize=(11, 4.5))
     colours = {"circle": "tab:red", "square": "tab:green", "biconcave": "tab:blue"}
-    for kind in SHEETS:
-        for model, style in (("shell", "-"), ("energy", ":")):
-            pts = np.array([(r[3], r[4]) for r in rows if r[0] == kind and r[1] == model])
-            label = f"{kind}, {'3D model' if model == 'shell' else 'planar energy model'}"
-            ax.plot(pts[:, 0], pts[:, 1], style, color=colours[kind], label=label)
-        mark = SHEETS[kind] * float(np.ptp(basic_precursor(kind).outline[:, 0]))
-        ax.axvline(mark, color=colours[kind], lw=0.5, alpha=0.5)
-    ax.set_xlabel("grip displacement (mm)")
-    ax.set_ylabel("grip force (N)")
-    ax.set_title(
-        f"Fig. 1 sheets (30 mm, PET 0.127 mm): force against displacement\n"
-        f"3D model at mesh refinement {refinement}; thin lines: each sheet's Fig. 1 strain",
-        fontsize=9,
-    )
-    ax.grid(alpha=0.3)
-    ax.legend(fontsize=8)
+    for ax, top in zip(axes, (None, 6.0), strict=True):
+        for kind in SHEETS:
+            for model, style in (("shell", "-"), ("energy", ":")):
+                pts = np.array(
+                    [(r[3], r[4]) for r in rows if r[0] == kind and r[1] == model], dtype=float
+                )
+                label = f"{kind}, {'3D model' if model == 'shell' else 'planar energy model'}"
+                ax.plot(pts[:, 0], pts[:, 1], style, color=colours[kind], label=label)
+            mark = SHEETS[kind] * float(np.ptp(basic_precursor(kind).outline[:, 0]))
+            ax.axvline(mark, color=colours[kind], lw=0.5, alpha=0.5)
+        ax.set_xlabel("grip displacement (mm)")
+        ax.set_ylabel("grip force (N)")
+        if top is not None:
+            ax.set_ylim(0.0, top)
+            ax.set_title("the same, forces up to 6 N", fontsize=9)
+        else:
+            ax.set_title(
+                f"Fig. 1 sheets (30 mm, PET 0.127 mm), 3D model at refinement {refinement}\n"
+                "thin vertical lines: each sheet's Fig. 1 strain",
+                fontsize=9,
+            )
+            ax.legend(fontsize=8)
+        ax.grid(alpha=0.3)
     fig.tight_layout()
     fig.savefig(path, dpi=120, metadata={"Software": None})
     plt.close(fig)
