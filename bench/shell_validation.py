@@ -9,14 +9,14 @@ project's), and for PyElastica's rod network where its results are there
   next to the grips (mean of both ends),
 - the tilt of the ribbons next to the grips (degrees from the sheet plane; the
   left one; 90 = upright),
-- the outline's half-width, the boundary's lowest point (lift),
+- the outline's half-width, the boundary's largest distance from the grip plane,
 - K R^2 at the centre, the peak strain in the ribbons and in the band,
 - the grip force (planar models: dE/d(displacement) by central differences),
 - the wall time of one prediction.
 
 Usage::
 
-    python bench/shell_validation.py [--refinement 2] [--engine PATH.json] OUT
+    python bench/shell_validation.py [--refinement 2] [--grip jaw] [--engine PATH.json] OUT
 
 writes OUT.md (the tables) and OUT.json.
 """
@@ -24,6 +24,7 @@ writes OUT.md (the tables) and OUT.json.
 from __future__ import annotations
 
 import argparse
+import csv
 import json
 import math
 import sys
@@ -41,7 +42,7 @@ ROWS = (
     ("apex_z_outer_mm", "apex z, ribbons next to the grips (mm)", "{:.2f}"),
     ("tilt_outer_deg", "tilt, ribbon next to the left grip (deg)", "{:.0f}"),
     ("half_width_mm", "outline half-width (mm)", "{:.2f}"),
-    ("lift_min_mm", "boundary lift, lowest (mm)", "{:+.2f}"),
+    ("lift_abs_mm", "boundary lift, largest |z| (mm)", "{:.2f}"),
     ("k_r2", "K R^2 at the centre", "{:+.2f}"),
     ("peak_ribbons", "peak strain, ribbons (%)", "{:.2f}"),
     ("peak_band", "peak strain, band (%)", "{:.2f}"),
@@ -65,7 +66,7 @@ def planar(kind: str, strain: float, model: str) -> dict:
         "apex_z_outer_mm": float(0.5 * (z[0] + z[-1])),
         "tilt_outer_deg": float(np.degrees(pred.tilt[0])),
         "half_width_mm": float(np.max(pred.outer_outline()[:, 1])),
-        "lift_min_mm": 0.0,
+        "lift_abs_mm": 0.0,
         "k_r2": pred.gaussian_curvature * (0.5 * span) ** 2,
         "peak_ribbons": 100 * pred.peak_bending_strain,
         "peak_band": math.nan,
@@ -74,9 +75,9 @@ def planar(kind: str, strain: float, model: str) -> dict:
     }
 
 
-def shell(kind: str, strain: float, refinement: int) -> dict:
+def shell(kind: str, strain: float, refinement: int, grip: str) -> dict:
     start = time.perf_counter()
-    model = ShellModel(basic_precursor(kind), refinement=refinement, **PAPER_SHEET)
+    model = ShellModel(basic_precursor(kind), refinement=refinement, grip=grip, **PAPER_SHEET)
     pred = shell_prediction(model, model.solve(strain))
     seconds = time.perf_counter() - start
     z = pred.apex[:, 2]
@@ -86,7 +87,7 @@ def shell(kind: str, strain: float, refinement: int) -> dict:
         "apex_z_outer_mm": float(0.5 * (z[0] + z[-1])),
         "tilt_outer_deg": float(np.degrees(pred.tilt[0])),
         "half_width_mm": float(np.max(pred.outline[:, 1])),
-        "lift_min_mm": pred.lift_min,
+        "lift_abs_mm": max(abs(pred.lift_min), abs(pred.lift_max)),
         "k_r2": pred.gaussian_curvature * (0.5 * model.x_span) ** 2,
         "peak_ribbons": 100 * pred.peak_ribbons.value,
         "peak_band": 100 * pred.peak_band.value,
@@ -96,34 +97,48 @@ def shell(kind: str, strain: float, refinement: int) -> dict:
 
 
 def engine_rows(path: Path | None) -> dict:
-    """The external engine's numbers by sheet, mapped onto the table's keys."""
-    if path is None or not path.exists():
+    """The external engine's numbers by sheet (its summary CSV beside ``path``),
+    mapped onto the table's keys. Its band peaks are over the whole band, grips
+    included, as bench/engine_pyelastica.py reports them."""
+    if path is None:
         return {}
-    data = json.loads(path.read_text())
+    summary = path.with_name(path.stem + "_summary.csv")
+    if not summary.exists():
+        return {}
     out = {}
-    for kind, res in data.items() if isinstance(data, dict) else []:
-        if kind not in SHEETS or not isinstance(res, dict):
-            continue
-        get = res.get
-        out[kind] = {
-            "apex_z_centre_mm": get("apex_z_centre_mm", math.nan),
-            "apex_z_outer_mm": get("apex_z_outer_mm", math.nan),
-            "tilt_outer_deg": get("tilt_outer_deg", math.nan),
-            "half_width_mm": get("outline_half_width_mm", math.nan),
-            "lift_min_mm": get("boundary_lift_min_mm", math.nan),
-            "k_r2": get("k_r2", math.nan),
-            "peak_ribbons": 100 * get("peak_strain_ribbons", math.nan),
-            "peak_band": 100 * get("peak_strain_band", math.nan),
-            "grip_force_n": get("grip_force_n", math.nan),
-            "seconds": get("wall_time_s", math.nan),
-        }
+    with open(summary, newline="") as fh:
+        for row in csv.DictReader(fh):
+            num = {k: _number(v) for k, v in row.items()}
+            out[row["kind"]] = {
+                "apex_z_centre_mm": num["apex_z_central"],
+                "apex_z_outer_mm": 0.5 * (num["apex_z_left_end"] + num["apex_z_right_end"]),
+                "tilt_outer_deg": num["tilt_left_end"],
+                "half_width_mm": num["half_width"],
+                "lift_abs_mm": num["band_max_lift"],
+                "k_r2": num["K"] * (0.5 * num.get("x_span", 30.0)) ** 2
+                if math.isfinite(num.get("x_span", 30.0))
+                else num["K"] * 225.0,
+                "peak_ribbons": 100 * num["bending_strain_ribbon_max"],
+                "peak_band": 100
+                * max(num["band_bending_strain_out"], num["band_bending_strain_in"]),
+                "grip_force_n": num["grip_force_x"],
+                "seconds": num["wall_time_s"],
+            }
     return out
+
+
+def _number(text: str) -> float:
+    try:
+        return float(text)
+    except ValueError:
+        return math.nan
 
 
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("out", type=Path, help="output path without extension")
     ap.add_argument("--refinement", type=int, default=2)
+    ap.add_argument("--grip", default="jaw", help="the 3D model's grip (the engine's: jaw)")
     ap.add_argument("--engine", type=Path, default=Path("out/validation/engine_fig1.json"))
     ap.add_argument("--sheets", default=",".join(SHEETS))
     args = ap.parse_args(argv)
@@ -135,7 +150,9 @@ def main(argv: list[str] | None = None) -> int:
         cols = {
             "kinematic": planar(kind, strain, "kinematic"),
             "energy": planar(kind, strain, "energy"),
-            f"3D (refinement {args.refinement})": shell(kind, strain, args.refinement),
+            f"3D (refinement {args.refinement}, {args.grip} grip)": shell(
+                kind, strain, args.refinement, args.grip
+            ),
         }
         if kind in engine:
             cols["PyElastica rods"] = engine[kind]

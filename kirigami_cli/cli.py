@@ -395,13 +395,14 @@ def _strains(value: str) -> list[float]:
     type=click.Choice(defaults.GRIPS),
     default=defaults.GRIP,
     show_default=True,
-    help="3D model: hold a patch round each grip point, or clamp the whole end (a jaw).",
+    help="3D model: hold a patch round each grip point (point); that and keep the ends in "
+    "the grip plane, free to slide (jaw); or clamp the whole ends rigidly (clamp).",
 )
 @click.option(
     "--grip-size",
     type=float,
-    help="3D model: radius of the held patch or depth of the clamp in mm [default: the "
-    "boundary width].",
+    help="3D model: radius of the held patch (point), depth of the jaws' faces (jaw) or of "
+    "the clamp (clamp) in mm [default: the boundary width; twice it for jaw].",
 )
 @click.option("-q", "--quiet", is_flag=True, help="Print nothing on success.")
 def predict(

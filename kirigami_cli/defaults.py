@@ -94,7 +94,10 @@ MESH_REFINEMENT = 1
 
 #: How the 3D model's grips hold the sheet: ``point`` holds the material within
 #: the grip size of each grip point (where the grip axis leaves the sheet)
-#: rigidly, as the planar models hold a point and its tangent; ``clamp`` holds
-#: everything within the grip size of each X-extreme, a jaw across the whole end.
-GRIPS = ("point", "clamp")
+#: rigidly, as the planar models hold a point and its tangent; ``jaw`` adds the
+#: faces of a pair of jaws: everything within the grip size of an end stays in
+#: the grip plane, free to slide in it (a sheet held so cannot roll about its
+#: grip axis); ``clamp`` holds everything within the grip size of each
+#: X-extreme rigidly.
+GRIPS = ("point", "jaw", "clamp")
 GRIP = "point"

@@ -168,3 +168,18 @@ def test_a_clamp_that_holds_the_caps_reports_them_empty(cli, tmp_path):
     caps = json.loads((tmp_path / "fig1-circle-pred.json").read_text())["shell"]["peak_strain"]
     assert caps["caps"]["x_mm"] is None and caps["caps"]["strain"] == 0.0
     assert caps["ribbons"]["x_mm"] is not None
+
+
+def test_jaws_keep_the_ends_in_the_grip_plane():
+    model = ShellModel(small_circle(), **PET, grip="jaw")
+    state = model.solve(0.2)
+    x = model.energy.positions(state.u)
+    v = model.mesh.vertices
+    x0, _, x1, _ = model.precursor.bounds
+    faces = (v[:, 0] <= x0 + model.grip_size) | (v[:, 0] >= x1 - model.grip_size)
+    assert model.grip_size == 2 * model.precursor.boundary_width
+    assert np.all(x[faces, 2] == 0.0) and np.any(x[~faces, 2] != 0.0)
+    # free to slide in the plane: the faces' vertices outside the held patch move in y
+    patch = np.isin(np.arange(len(v)), np.concatenate([model.left, model.right]))
+    assert np.max(np.abs(x[faces & ~patch, 1] - v[faces & ~patch, 1])) > 1e-3
+    assert shell_prediction(model, state).curvature_sign == 1

@@ -90,10 +90,13 @@ class ShellModel:
         MPa, -, mm.
     refinement : int
         Mesh refinement (:func:`kirigami_cli.geometry.sheet_mesh.mesh_precursor`).
-    grip : {"point", "clamp"}
+    grip : {"point", "jaw", "clamp"}
     grip_size : float, optional
-        Radius of the held patch around each grip point, or depth of the clamp
-        (mm); default the boundary width.
+        Radius of the held patch round each grip point (``point``; default the
+        boundary width), depth of the jaws' faces (``jaw``: a held patch of the
+        boundary width, and everything within this depth of an end kept in the grip
+        plane, free to slide in it; default twice the boundary width) or depth of
+        the clamp (``clamp``; default the boundary width), mm.
     pop : ndarray of {+1, -1}, optional
         Side each ribbon pops to (+1 up, +z); default all up.
     """
@@ -123,7 +126,8 @@ class ShellModel:
         )
         self.thickness = float(thickness)
         self.grip = grip
-        size = precursor.boundary_width if grip_size is None else float(grip_size)
+        default_size = (2.0 if grip == "jaw" else 1.0) * precursor.boundary_width
+        size = default_size if grip_size is None else float(grip_size)
         check_positive_number(size, "grip_size")
         self.grip_size = size
         v = self.mesh.vertices
@@ -135,13 +139,19 @@ class ShellModel:
             left = np.flatnonzero(v[:, 0] <= x0 + size + tol)
             right = np.flatnonzero(v[:, 0] >= x1 - size - tol)
         else:
+            patch = precursor.boundary_width if grip == "jaw" else size
             left, right = (
-                np.flatnonzero(np.hypot(*(v - point).T) <= size + tol)
+                np.flatnonzero(np.hypot(*(v - point).T) <= patch + tol)
                 for point in _grip_points(v, x0, x1, tol)
             )
         self.left, self.right = left, right
         fixed = [3 * left[:, None] + np.arange(3), 3 * right[:, None] + np.arange(3)]
-        self.fixed = np.sort(np.concatenate([f.ravel() for f in fixed]))
+        if grip == "jaw":
+            # the jaws' faces: everything within the grip size of an end stays in the
+            # grip plane (z = 0), free to slide in it
+            faces = np.flatnonzero((v[:, 0] <= x0 + size + tol) | (v[:, 0] >= x1 - size - tol))
+            fixed.append(3 * faces[:, None] + 2)
+        self.fixed = np.unique(np.concatenate([f.ravel() for f in fixed]))
         mask = np.ones(self.energy.size, dtype=bool)
         mask[self.fixed] = False
         self.free = np.flatnonzero(mask)
