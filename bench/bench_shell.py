@@ -9,7 +9,7 @@ given by ``--engine-elements``.
 
 Usage::
 
-    python bench/bench_shell.py [--repeat 3] [--engine-elements 16]
+    python bench/bench_shell.py [--repeat 1] [--engine-elements 16] [--with-r2]
 """
 
 from __future__ import annotations
@@ -53,7 +53,7 @@ def engine(elements: int) -> None:
                 tmp,
                 "--kinds",
                 "circle",
-                "--elements",
+                "--ribbon-elements",
                 str(elements),
             ],
             check=True,
@@ -63,16 +63,18 @@ def engine(elements: int) -> None:
 
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--repeat", type=int, default=3)
+    ap.add_argument("--repeat", type=int, default=1)
     ap.add_argument("--engine-elements", type=int, default=16)
+    ap.add_argument("--with-r2", action="store_true", help="also time refinement 2 (minutes)")
     args = ap.parse_args(argv)
     p = basic_precursor("circle")
     times = {
         "kinematic": timed(lambda: predict(p, 0.3, model="kinematic", **PAPER_SHEET), 5),
         "energy": timed(lambda: predict(p, 0.3, **PAPER_SHEET), 5),
         "3D, refinement 1": timed(lambda: shell(1), args.repeat),
-        "3D, refinement 2": timed(lambda: shell(2), 1),
     }
+    if args.with_r2:
+        times["3D, refinement 2"] = timed(lambda: shell(2), 1)
     if ENGINE_PYTHON.exists():
         times[f"PyElastica, {args.engine_elements} elements/ribbon"] = timed(
             lambda: engine(args.engine_elements), 1
@@ -83,7 +85,7 @@ def main(argv: list[str] | None = None) -> int:
         print(f"  {name:38s} {seconds:9.3f} s   {seconds / base:9.1f}x")
     engine_keys = [k for k in times if k.startswith("PyElastica")]
     if engine_keys:
-        for k in ("3D, refinement 1", "3D, refinement 2"):
+        for k in [k for k in times if k.startswith("3D")]:
             print(f"  {k} is {times[engine_keys[0]] / times[k]:.2f}x faster than {engine_keys[0]}")
     return 0
 
