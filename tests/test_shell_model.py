@@ -183,3 +183,16 @@ def test_jaws_keep_the_ends_in_the_grip_plane():
     patch = np.isin(np.arange(len(v)), np.concatenate([model.left, model.right]))
     assert np.max(np.abs(x[faces & ~patch, 1] - v[faces & ~patch, 1])) > 1e-3
     assert shell_prediction(model, state).curvature_sign == 1
+
+
+def test_a_rolled_sheet_gets_a_warning_and_a_sunk_one_does_not(dome):
+    from types import SimpleNamespace
+
+    from kirigami_cli.app.predict_run import _rolled
+
+    _, _, pred = dome
+    assert _rolled([pred]) == []  # the dome's band sinks on both sides
+    rolled = SimpleNamespace(strain=0.65, grip="point", lift_min=-5.6, lift_max=6.2)
+    (line,) = _rolled([rolled])
+    assert "rolled about its grip axis" in line and "--grip jaw" in line
+    assert _rolled([SimpleNamespace(**{**vars(rolled), "grip": "jaw"})]) == []

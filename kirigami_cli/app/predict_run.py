@@ -70,6 +70,8 @@ class PredictionRun:
         """One line each: about the input (a DXF's size implausible for its units) and
         about the result (a peak bending strain past the material's allowable or limit)."""
         out = list(self.source.warnings)
+        if self.model == "shell":
+            out += _rolled(self.predictions)
         mat = self.source.material
         worst = max(self.predictions, key=lambda p: p.peak_bending_strain)
         peak = worst.peak_bending_strain
@@ -221,6 +223,24 @@ class PredictionRun:
                 f"({e.score:.2f} % of length), rms {e.backbone_rms:.3g} mm"
             )
         return "\n".join(lines)
+
+
+#: A band that rises this far on one side of the grip plane and sinks as far on the
+#: other has rolled about the grip axis (mm).
+ROLL_LIFT = 1.0
+
+
+def _rolled(predictions) -> list[str]:
+    """A warning where the 3D model's sheet rolled about its grip axis: held at two
+    points, it can (docs/shell-model.md, grips)."""
+    for p in predictions:
+        if p.grip == "point" and p.lift_max > ROLL_LIFT and p.lift_min < -ROLL_LIFT:
+            return [
+                f"at eps = {p.strain:.4g} the sheet rolled about its grip axis (boundary "
+                f"from {p.lift_min:+.2f} to {p.lift_max:+.2f} mm): held at two points it "
+                "can, and the roll depends on the mesh; --grip jaw keeps the ends flat"
+            ]
+    return []
 
 
 def _at(peak) -> str:
