@@ -33,6 +33,7 @@ from pathlib import Path
 
 import numpy as np
 
+from kirigami_cli.errors import DesignError
 from kirigami_cli.mechanics.forward import PAPER_SHEET, basic_precursor, predict
 from kirigami_cli.mechanics.shell import ShellModel, shell_prediction
 
@@ -150,10 +151,14 @@ def main(argv: list[str] | None = None) -> int:
         cols = {
             "kinematic": planar(kind, strain, "kinematic"),
             "energy": planar(kind, strain, "energy"),
-            f"3D (refinement {args.refinement}, {args.grip} grip)": shell(
-                kind, strain, args.refinement, args.grip
-            ),
         }
+        name = f"3D (refinement {args.refinement}, {args.grip} grip)"
+        try:
+            cols[name] = shell(kind, strain, args.refinement, args.grip)
+        except DesignError as exc:
+            # a sheet the model cannot follow to its strain is a result, not a crash
+            print(f"{kind}: the 3D model failed: {exc}")
+            cols[name] = {key: math.nan for key, _, _ in ROWS}
         if kind in engine:
             cols["PyElastica rods"] = engine[kind]
         results[kind] = cols
