@@ -89,6 +89,7 @@ fidelity: $(STAMP)
 	$(BIN)/python bench/fidelity.py --reference 2 --sheets circle,square $(OUT)/fidelity
 
 validate: $(STAMP) validate-engine
+	$(BIN)/python -m pytest -m slow
 	$(BIN)/python bench/shell_validation.py --refinement 1 --grip jaw \
 		--engine $(OUT)/validation/engine_fig1.json $(OUT)/validation/fig1-models
 

@@ -280,6 +280,14 @@ _SHEET_KEYS = (
     help="Refuse a design whose predicted shape misses the target by more (% of length).",
 )
 @click.option("--no-verify", is_flag=True, help="Skip the forward-model check of the design.")
+@click.option(
+    "--verify-model",
+    type=click.Choice(defaults.VERIFY_MODELS),
+    default=defaults.VERIFY_MODEL,
+    show_default=True,
+    help="Model of the check: planar (energy) or the 3D model of the whole sheet (shell, "
+    "slower; its peak strain over ribbons and band is then the material check's).",
+)
 @click.option("-q", "--quiet", is_flag=True, help="Print nothing on success.")
 def design(target, output_dir, formats, preview, no_verify, quiet, **options):
     """Design the flat precursor of TARGET (a .toml file) and write its cut files.

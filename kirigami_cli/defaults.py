@@ -89,6 +89,11 @@ KNOWN_ERROR = {"kinematic": 10.5, "energy": 9.8, "shell": 24.2}
 #: Cheapest first.
 LADDER = ("kinematic", "energy", "shell")
 
+#: Models ``kirigami design --verify-model`` checks a design with: the planar
+#: energy model (default), or the 3D model of the whole sheet (seconds to minutes).
+VERIFY_MODELS = ("energy", "shell")
+VERIFY_MODEL = "energy"
+
 #: The 3D model's mesh refinement (each ribbon 2 x this many elements wide).
 MESH_REFINEMENT = 1
 

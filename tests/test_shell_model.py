@@ -196,3 +196,42 @@ def test_a_rolled_sheet_gets_a_warning_and_a_sunk_one_does_not(dome):
     (line,) = _rolled([rolled])
     assert "rolled about its grip axis" in line and "--grip jaw" in line
     assert _rolled([SimpleNamespace(**{**vars(rolled), "grip": "jaw"})]) == []
+
+
+@pytest.mark.slow  # about 3 minutes: make validate runs it
+def test_design_verified_by_the_3d_model(cli, tmp_path, write_target):
+    from conftest import DOME
+
+    small = DOME
+    target = write_target(small)
+    out = cli("design", target, "--verify-model", "shell", "-o", tmp_path, "--format", "json")
+    assert out.code == 0, out.stderr
+    assert "verified (shell model at eps_re)" in out.stdout
+    report = json.loads((tmp_path / "dome.json").read_text())
+    assert report["verification"]["model"] == "shell"
+    assert report["peak_bending_strain_source"] == "from the verified 3D prediction"
+    # the material check takes the 3D model's peak over ribbons and band
+    assert report["peak_bending_strain"] == pytest.approx(
+        report["verification"]["peak_bending_strain"]
+    )
+
+
+def test_the_material_check_takes_the_3d_peak_over_ribbons_and_band(dome):
+    """The design's peak strain from a 3D verification: the sheet-wide peak, placed
+    in the band when the band carries it (the small case of the slow test above)."""
+    from types import SimpleNamespace
+
+    from kirigami_cli.design.pipeline import peak_bending
+    from kirigami_cli.design.verify import TargetShape, compare, outer_upper
+
+    model, _, pred = dome
+    shape = TargetShape(pred.front_profile(), outer_upper(pred), 0.3)
+    check = compare(shape, pred)
+    target = SimpleNamespace(sheet=SimpleNamespace(thickness=PET["thickness"]))
+    bending = peak_bending(target, SimpleNamespace(m=0.3), model.precursor, check)
+    assert bending.strain == pred.peak_bending_strain
+    assert bending.source == "from the verified 3D prediction"
+    if pred.peak_band.value > pred.peak_ribbons.value:
+        assert bending.ribbon == -1 and bending.place.startswith("in the boundary band")
+    else:
+        assert bending.place.startswith(f"in ribbon {bending.ribbon}")

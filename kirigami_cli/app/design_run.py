@@ -24,6 +24,8 @@ from kirigami_cli.defaults import (
     SLIT_STYLES,
     STROKE_WIDTH,
     TOLERANCE,
+    VERIFY_MODEL,
+    VERIFY_MODELS,
 )
 from kirigami_cli.design.fabrication import FabricationOptions, check_layout, fabrication_options
 from kirigami_cli.design.grips import GripDistances, grip_distances
@@ -56,6 +58,8 @@ class DesignOptions:
         % of target length: what ``auto`` aims for; the largest deviation accepted.
     boundary_samples : int
         Boundary segments per half of the forward model.
+    verify_model : str
+        ``energy`` or ``shell``: the model of the final check.
     slit_style : str
         ``line`` or ``slot``.
     rounded_ends : bool
@@ -73,6 +77,7 @@ class DesignOptions:
     tolerance: float = TOLERANCE
     max_error: float = MAX_ERROR
     boundary_samples: int = BOUNDARY_SAMPLES
+    verify_model: str = VERIFY_MODEL
     slit_style: str = SLIT_STYLE
     rounded_ends: bool = False
     kerf: float = KERF
@@ -88,6 +93,7 @@ def design_options(
     tolerance: float = TOLERANCE,
     max_error: float = MAX_ERROR,
     boundary_samples: int = BOUNDARY_SAMPLES,
+    verify_model: str = VERIFY_MODEL,
     slit_style: str = SLIT_STYLE,
     rounded_ends: bool = False,
     kerf: float = KERF,
@@ -124,6 +130,7 @@ def design_options(
         boundary_samples=check_integer(
             boundary_samples, "boundary_samples", lo=MIN_BOUNDARY_SAMPLES, hi=MAX_BOUNDARY_SAMPLES
         ),
+        verify_model=check_choice(verify_model, "verify_model", VERIFY_MODELS),
         slit_style=check_choice(slit_style, "slit_style", SLIT_STYLES),
         rounded_ends=bool(rounded_ends),
         kerf=kerf,
@@ -314,6 +321,7 @@ def run_design(
                 tolerance=opts.tolerance,
                 boundary_samples=opts.boundary_samples,
                 max_error=opts.max_error,
+                verify_model=opts.verify_model,
             ),
         )
     fab = opts.fabrication

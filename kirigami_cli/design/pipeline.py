@@ -18,6 +18,7 @@ from kirigami_cli.defaults import (
     METHODS,
     MIN_SLIT_LENGTH_WIDTHS,
     TOLERANCE,
+    VERIFY_MODEL,
 )
 from kirigami_cli.design.inverse import Mapping, affine_mapping, local_mapping
 from kirigami_cli.design.target import PrecursorSpec, Sheet, Target
@@ -85,7 +86,8 @@ class PeakBending:
     strain : float
         Peak bending strain ``t * kappa_max / 2`` (dimensionless).
     ribbon : int
-        Index of the ribbon that carries it.
+        Index of the ribbon that carries it; -1 for the boundary band (the 3D
+        model's peak can be there).
     x : float
         That ribbon's X (mm).
     source : str
@@ -97,6 +99,13 @@ class PeakBending:
     ribbon: int
     x: float
     source: str
+
+    @property
+    def place(self) -> str:
+        """Where, in words: a ribbon, or (``ribbon == -1``) the boundary band."""
+        if self.ribbon < 0:
+            return f"in the boundary band (x = {self.x:.2f} mm)"
+        return f"in ribbon {self.ribbon} (x = {self.x:.2f} mm)"
 
 
 def grip_distance(precursor: Precursor, eps_re: float) -> tuple[float, float]:
@@ -165,6 +174,10 @@ class Options:
     max_error : float
         Refuse a verified design whose max backbone deviation exceeds this
         (% of target length).
+    verify_model : str
+        The model the final check uses: ``energy`` (planar) or ``shell`` (3D; its
+        peak strain over ribbons and band is then the material check's).
+        ``optimize`` searches with the energy model either way.
     """
 
     method: str = METHOD
@@ -172,6 +185,7 @@ class Options:
     tolerance: float = TOLERANCE
     boundary_samples: int = BOUNDARY_SAMPLES
     max_error: float = MAX_ERROR
+    verify_model: str = VERIFY_MODEL
 
 
 def make_design(target: Target, options: Options | None = None) -> Design:
@@ -311,10 +325,20 @@ def _run_method(target: Target, method: str, opts: Options):
             + " -> ".join(f"{h:.2f}" for h in result.history)
             + " % of length"
         )
-        return mapping, result.precursor, result.verification, notes
+        check = result.verification
+        if opts.verify_model != "energy":
+            check = verify(
+                shape, result.precursor, result.strain, model=opts.verify_model, **kwargs
+            )
+        return mapping, result.precursor, check, notes
     precursor = build(mapping.outline)
     check = verify(
-        shape, precursor, mapping.eps_re, boundary_samples=opts.boundary_samples, **kwargs
+        shape,
+        precursor,
+        mapping.eps_re,
+        boundary_samples=opts.boundary_samples,
+        model=opts.verify_model,
+        **kwargs,
     )
     return mapping, precursor, check, notes
 
@@ -442,6 +466,16 @@ def peak_bending(target: Target, mapping: Mapping, precursor: Precursor, check=N
     strains = elastica.peak_bending_strain(mapping.m, lengths, thickness)
     source = "estimated with the shared m"
     ribbon_x = np.array([r.x for r in ribbons])
+    if check is not None and check.prediction.model == "shell":
+        # the 3D model's peak over ribbons and band, away from grips and slit tips
+        pred = check.prediction
+        worst = int(np.argmax(pred.ribbon_peak_bending))
+        where = pred.peak_band if pred.peak_band.value > pred.peak_ribbons.value else None
+        source = "from the verified 3D prediction"
+        if where is not None and where.x is not None:
+            return PeakBending(float(pred.peak_bending_strain), -1, float(where.x), source)
+        x = float(check.predicted_apex()[worst, 0])
+        return PeakBending(float(pred.peak_bending_strain), worst, x, source)
     if check is not None:
         pred = check.prediction
         strains = elastica.peak_bending_strain(pred.m, pred.length, thickness)
@@ -480,15 +514,14 @@ def design_report(
     level = mat.strain_level(peak)
     if level == "limit":
         raise DesignError(
-            f"peak bending strain {100 * peak:.2f} % in ribbon {worst} (x = "
-            f"{bending.x:.2f} mm) exceeds the "
+            f"peak bending strain {100 * peak:.2f} % {bending.place} exceeds the "
             f"{mat.name} limit of {100 * mat.limit_strain:g} %; use a thinner sheet "
             "or a larger min_slit_length"
         )
     if level == "allowable":
         warnings.append(
-            f"peak bending strain {100 * peak:.2f} % in ribbon {worst} (x = "
-            f"{bending.x:.2f} mm) is above the {mat.name} allowable "
+            f"peak bending strain {100 * peak:.2f} % {bending.place} is above the {mat.name} "
+            "allowable "
             f"{100 * mat.allowable_strain:g} %: {mat.overstrain}"
         )
     fit = mapping.geodesic_fit

@@ -9,6 +9,7 @@ backbone, outline and surface are compared with the target's.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -17,6 +18,9 @@ from kirigami_cli.design.metrics import ShapeError, shape_error, target_surface
 from kirigami_cli.geometry.outline import upper_half
 from kirigami_cli.geometry.precursor import Precursor
 from kirigami_cli.mechanics import forward
+
+if TYPE_CHECKING:
+    from kirigami_cli.mechanics.shell import ShellPrediction
 
 
 @dataclass(frozen=True)
@@ -50,7 +54,7 @@ class Verification:
     model: str
     strain: float
     error: ShapeError
-    prediction: forward.Prediction = field(repr=False)
+    prediction: forward.Prediction | ShellPrediction = field(repr=False)
     shift_x: float
 
     def predicted_apex(self) -> np.ndarray:
@@ -69,7 +73,7 @@ class Verification:
         return out
 
 
-def outer_upper(prediction: forward.Prediction) -> np.ndarray:
+def outer_upper(prediction: forward.Prediction | ShellPrediction) -> np.ndarray:
     """Upper half of the predicted outer outline (the 3D model's own outline; the
     planar models' boundary centre line offset by w_b / 2)."""
     return upper_half(prediction.outer_outline())
@@ -89,11 +93,21 @@ def verify(
 ) -> Verification:
     """Predict ``precursor`` at ``strain`` and measure it against ``target``.
 
+    ``model="shell"`` predicts with the 3D model of the whole sheet (refinement
+    1, point grips) instead of a planar model.
+
     Raises
     ------
     DesignError
         If the forward model cannot reach the strain.
     """
+    if model == "shell":
+        from kirigami_cli.mechanics.shell import ShellModel, shell_prediction
+
+        sheet = ShellModel(
+            precursor, youngs_modulus=youngs_modulus, poisson=poisson, thickness=thickness
+        )
+        return compare(target, shell_prediction(sheet, sheet.solve(strain)))
     pred = forward.predict(
         precursor,
         strain,
@@ -107,7 +121,7 @@ def verify(
     return compare(target, pred)
 
 
-def compare(target: TargetShape, pred: forward.Prediction) -> Verification:
+def compare(target: TargetShape, pred: forward.Prediction | ShellPrediction) -> Verification:
     """Deviation of a prediction from the target, grips aligned at the same mid-point."""
     x_pred = pred.boundary[:, 0]
     shift = 0.5 * (target.upper[0, 0] + target.upper[-1, 0]) - 0.5 * (x_pred.min() + x_pred.max())
