@@ -216,17 +216,23 @@ class ShellEnergy:
         x = self.positions(u)
         return np.concatenate([dihedral_angles(x[self.topo.hinges]), u[3 * self.n :]])
 
-    def _membrane_grad(self, x):
-        """Per-triangle strain and gradient (f, 3, 3) of the membrane energy."""
+    def _deformation(self, x):
+        """Per triangle: deformation gradient F (f, 3, 2), Green strain E (f, 2, 2),
+        its trace (f,) and the second Piola-Kirchhoff stress S (f, 2, 2)."""
         p = x[self.tri]
         ds = np.stack([p[:, 1] - p[:, 0], p[:, 2] - p[:, 0]], axis=2)  # (f, 3, 2)
         f = ds @ self.dm_inv
         strain = 0.5 * (np.swapaxes(f, 1, 2) @ f - np.eye(2))
         tr = strain[:, 0, 0] + strain[:, 1, 1]
         stress = 2.0 * self.mu * strain + (self.lam * tr)[:, None, None] * np.eye(2)
+        return f, strain, tr, stress
+
+    def _membrane_grad(self, x):
+        """Per-triangle strain and gradient (f, 3 vertices, 3) of the membrane energy."""
+        f, strain, tr, stress = self._deformation(x)
         scale = (self.thickness * self.area)[:, None, None]
-        g12 = scale * (f @ stress) @ np.swapaxes(self.dm_inv, 1, 2)  # (f, 3, 2)
-        g = np.stack([-(g12[..., 0] + g12[..., 1]), g12[..., 0], g12[..., 1]], axis=1)
+        # dW/dx_a = t A F S grad(N_a)
+        g = scale * np.swapaxes((f @ stress) @ np.swapaxes(self._shape_grad, 1, 2), 1, 2)
         return strain, tr, g
 
     def membrane_strain(self, u: np.ndarray) -> np.ndarray:
@@ -299,12 +305,7 @@ class ShellEnergy:
 
     def _membrane_hessian(self, x: np.ndarray) -> np.ndarray:
         """Per-triangle membrane Hessian (f, 9, 9), analytic (St Venant-Kirchhoff)."""
-        p = x[self.tri]
-        ds = np.stack([p[:, 1] - p[:, 0], p[:, 2] - p[:, 0]], axis=2)
-        f = ds @ self.dm_inv  # (f, 3, 2)
-        strain = 0.5 * (np.swapaxes(f, 1, 2) @ f - np.eye(2))
-        tr = strain[:, 0, 0] + strain[:, 1, 1]
-        stress = 2.0 * self.mu * strain + (self.lam * tr)[:, None, None] * np.eye(2)
+        f, _, _, stress = self._deformation(x)
         g = self._shape_grad  # (f, 3, 2): gradient of each vertex's hat function
         fg = np.einsum("fij,faj->fai", f, g)  # (f, 3 vertices, 3)
         gsg = np.einsum("fai,fij,fbj->fab", g, stress, g)

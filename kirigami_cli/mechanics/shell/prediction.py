@@ -252,6 +252,11 @@ def _peak(strain_top, strain_bottom, membrane, bending, centroid, mask) -> PeakS
     )
 
 
+def _distance(points: np.ndarray, to: np.ndarray) -> np.ndarray:
+    """Distance (mm) from each of ``points`` (n, 2) to the nearest of ``to`` (k, 2)."""
+    return np.min(np.hypot(*(points[:, None, :] - to[None, :, :]).transpose(2, 0, 1)), axis=1)
+
+
 def _apex_curvature(p: np.ndarray, i: int) -> float:
     """Curvature (1/mm) of the circle through a centre line's apex and its neighbours
     two vertices away (one if the line is short)."""
@@ -328,24 +333,23 @@ def shell_prediction(model: ShellModel, state: ShellState) -> ShellPrediction:
     # its field dies out within a few band widths of the jaw's edge (Saint-Venant):
     # the grip zone, within GRIP_ZONE band widths of a held vertex, is reported apart
     held = rest[np.concatenate([model.left, model.right])]
-    near = np.min(np.hypot(*(centroid[:, None, :] - held[None, :, :]).transpose(2, 0, 1)), axis=1)
-    at_grip = near <= GRIP_ZONE * model.precursor.boundary_width
+    at_grip = _distance(centroid, held) <= GRIP_ZONE * model.precursor.boundary_width
     # a slit's end is a crack tip: the strain there grows without bound as the mesh
     # is refined (as h^-1/2, measured), so the peaks away from the tips are reported
     # apart from the tips' own
     ends = np.array([(s.x, y) for s in model.precursor.slits for y in (s.y_start, s.y_end)])
-    to_tip = np.min(np.hypot(*(centroid[:, None, :] - ends[None, :, :]).transpose(2, 0, 1)), axis=1)
-    at_tip = (to_tip <= TIP_ZONE * model.precursor.boundary_width) & ~at_grip
+    at_tip = (_distance(centroid, ends) <= TIP_ZONE * model.precursor.boundary_width) & ~at_grip
     away = ~at_grip & ~at_tip
     slits = model.precursor.slits
     half_cut = 0.5 * model.precursor.cut_width
     in_cap = (centroid[:, 0] < slits[0].x - half_cut) | (centroid[:, 0] > slits[-1].x + half_cut)
     band = ~in_ribbon & ~in_cap
-    peak_r = _peak(strain_top, strain_bottom, membrane, bending, centroid, in_ribbon & away)
-    peak_b = _peak(strain_top, strain_bottom, membrane, bending, centroid, band & away)
-    peak_c = _peak(strain_top, strain_bottom, membrane, bending, centroid, in_cap & away)
-    peak_g = _peak(strain_top, strain_bottom, membrane, bending, centroid, at_grip)
-    peak_t = _peak(strain_top, strain_bottom, membrane, bending, centroid, at_tip)
+
+    def peak(mask):
+        return _peak(strain_top, strain_bottom, membrane, bending, centroid, mask)
+
+    peak_r, peak_b = peak(in_ribbon & away), peak(band & away)
+    peak_c, peak_g, peak_t = peak(in_cap & away), peak(at_grip), peak(at_tip)
     rib_peak = np.zeros(n_r)
     np.maximum.at(rib_peak, mesh.ribbon_of[in_ribbon], bending[in_ribbon])
 
