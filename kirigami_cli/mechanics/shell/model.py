@@ -164,13 +164,13 @@ class ShellModel:
         if sides.shape != (n_r,) or not np.all(np.abs(sides) == 1):
             raise ValueError(f"pop must hold +1 or -1 for each of the {n_r} ribbons")
         self.pop = sides
-        self.load = self._imperfection(youngs_modulus, poisson)
+        self.load = self._imperfection()
         self.force_tol = 1e-9 * youngs_modulus * self.thickness * self.x_span
         self.states: list[ShellState] = [ShellState(0.0, self._bumped(), 0.0, 0)]
 
     # -- set-up -----------------------------------------------------------------
 
-    def _imperfection(self, youngs_modulus, poisson):
+    def _imperfection(self):
         """Out-of-plane load (N) on each ribbon: IMPERFECTION of its Euler load."""
         load = np.zeros(self.energy.size)
         tri = self.mesh.triangles
@@ -183,7 +183,6 @@ class ShellModel:
             area = self.energy.area[mine]
             share = IMPERFECTION * euler * self.pop[r] * area / area.sum() / 3.0
             np.add.at(load, 3 * tri[mine].ravel() + 2, np.repeat(share, 3))
-        del youngs_modulus, poisson
         return load
 
     def _bumped(self) -> np.ndarray:
