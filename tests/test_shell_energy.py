@@ -7,7 +7,13 @@ import pytest
 import scipy.sparse.linalg as spla
 
 from kirigami_cli.mechanics import elastica
-from kirigami_cli.mechanics.shell.energy import ShellEnergy, dihedral_angles, topology
+from kirigami_cli.mechanics.shell.energy import (
+    ShellEnergy,
+    _dihedral_grad,
+    dihedral_angles,
+    dihedral_hessian,
+    topology,
+)
 from kirigami_cli.mechanics.shell.solver import factor, minimize
 
 PET = {"youngs_modulus": 3500.0, "poisson": 0.38, "thickness": 0.127}
@@ -73,6 +79,23 @@ def test_hessian_matches_differences_of_the_gradient(small):
     hess = shell.hessian(u).toarray()
     assert np.max(np.abs(hess - hess.T)) < 1e-10 * np.max(np.abs(hess))
     assert np.max(np.abs(fd - hess)) < 1e-6 * np.max(np.abs(hess))
+
+
+def test_dihedral_hessian_is_the_complex_step_derivative_of_the_gradient():
+    """Independent of the chain rule: Im g(x + i h e_k) / h is d g / d x_k exactly
+    (no subtraction), for hinges in general position, folded or not."""
+    rng = np.random.default_rng(7)
+    x = rng.normal(size=(50, 4, 3))
+    x[:5, :, 2] = 0.0  # flat hinges too: the sheet's start
+    step = 1e-30
+    columns = []
+    for k in range(12):
+        xk = x.astype(complex)
+        xk.reshape(50, 12)[:, k] += 1j * step
+        columns.append(_dihedral_grad(xk).reshape(50, 12).imag / step)
+    reference = np.stack(columns, axis=2)
+    hess = dihedral_hessian(x)
+    assert np.max(np.abs(hess - reference)) < 1e-12 * np.max(np.abs(reference))
 
 
 def test_rigid_motion_costs_nothing(small):

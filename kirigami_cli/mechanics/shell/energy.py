@@ -18,10 +18,11 @@ bending
     shape is flat, so ``|e_i|``, ``A`` and ``t_i`` are rest quantities and the
     bending energy is a constant quadratic form in the angle vector.
 
-Derivatives: the gradients are analytic; the Hessians are the complex-step
-derivatives of those gradients (``Im g(x + i h v) / h``), exact to rounding and
-free of a hand-derived second derivative that could be wrong. Units: mm, MPa,
-N*mm (energy), N (force).
+Derivatives: gradients and Hessians are analytic. The dihedral angles' second
+derivatives are the chain rule through the normals (:func:`dihedral_hessian`);
+the tests hold them to the complex-step derivative of the analytic gradient
+(``Im g(x + i h v) / h``, exact to rounding). Units: mm, MPa, N*mm (energy),
+N (force).
 """
 
 from __future__ import annotations
@@ -31,10 +32,7 @@ from dataclasses import dataclass, field
 import numpy as np
 import scipy.sparse as sp
 
-__all__ = ["ShellEnergy", "Topology", "topology"]
-
-#: Complex step (any tiny number: no subtraction, no cancellation).
-_STEP = 1e-30
+__all__ = ["ShellEnergy", "Topology", "dihedral_angles", "dihedral_hessian", "topology"]
 
 
 @dataclass(frozen=True, eq=False)
@@ -97,14 +95,22 @@ def _dot(u, v):
     return np.sum(u * v, axis=-1)
 
 
+def _cross(a, b):
+    """Cross product over the last axis, broadcasting (faster than np.cross on
+    stacks of small arrays)."""
+    a0, a1, a2 = a[..., 0], a[..., 1], a[..., 2]
+    b0, b1, b2 = b[..., 0], b[..., 1], b[..., 2]
+    return np.stack([a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0], axis=-1)
+
+
 def _dihedral_grad(x: np.ndarray) -> np.ndarray:
     """Gradient of the dihedral angle of hinges, shape (h, 4, 3), from their
     corner positions ``x`` of shape (h, 4, 3) (complex-analytic in ``x``)."""
     x0, x1, x2, x3 = x[:, 0], x[:, 1], x[:, 2], x[:, 3]
     e0, e1, e2 = x1 - x0, x2 - x0, x3 - x0
     e3, e4 = x2 - x1, x3 - x1
-    n1 = np.cross(e0, e1)
-    n2 = np.cross(e2, e0)
+    n1 = _cross(e0, e1)
+    n2 = _cross(e2, e0)
     len_e = np.sqrt(_dot(e0, e0))[:, None]
     u1 = n1 / _dot(n1, n1)[:, None]
     u2 = n2 / _dot(n2, n2)[:, None]
@@ -116,6 +122,69 @@ def _dihedral_grad(x: np.ndarray) -> np.ndarray:
     return g
 
 
+def dihedral_hessian(x: np.ndarray) -> np.ndarray:
+    """Second derivatives of the dihedral angle of hinges, shape (h, 12, 12), from
+    their corner positions ``x`` of shape (h, 4, 3) (corner-major, then x, y, z).
+
+    The Jacobian of :func:`_dihedral_grad`'s closed form: that gradient is
+    ``s u`` sums of scalars ``s`` (edge length, edge dot products) and the scaled
+    normals ``u = n / |n|^2``, and ``d u = P d n`` with the symmetric
+    ``P = (I - 2 n n^T / |n|^2) / |n|^2``, ``d n`` the cross products of the
+    edges' derivatives.
+    """
+    h = x.shape[0]
+    x0, x1, x2, x3 = x[:, 0], x[:, 1], x[:, 2], x[:, 3]
+    e0, e1, e2 = x1 - x0, x2 - x0, x3 - x0
+    e3, e4 = x2 - x1, x3 - x1
+    n1 = _cross(e0, e1)
+    n2 = _cross(e2, e0)
+    q1, q2 = _dot(n1, n1), _dot(n2, n2)
+    u1 = n1 / q1[:, None]
+    u2 = n2 / q2[:, None]
+    length = np.sqrt(_dot(e0, e0))
+    eye = np.eye(3)
+    p1 = (eye - 2.0 * u1[:, :, None] * n1[:, None, :]) / q1[:, None, None]
+    p2 = (eye - 2.0 * u2[:, :, None] * n2[:, None, :]) / q2[:, None, None]
+    # P [e]x, whose rows are P_i x e
+    p1e0, p1e1 = _cross(p1, e0[:, None]), _cross(p1, e1[:, None])
+    p2e0, p2e2 = _cross(p2, e0[:, None]), _cross(p2, e2[:, None])
+    # d u1 and d u2 by corner, (h, 3, 4, 3): d n1 = e0 x d e1 - e1 x d e0 and
+    # d n2 = e2 x d e0 - e0 x d e2
+    zero3 = np.zeros((h, 3, 3))
+    du1 = np.stack([p1e1 - p1e0, -p1e1, p1e0, zero3], axis=2)
+    du2 = np.stack([p2e0 - p2e2, p2e2, zero3, -p2e0], axis=2)
+    # derivatives of the scalars by corner, (h, 4, 3)
+    zero = np.zeros((h, 3))
+    e_hat = e0 / length[:, None]
+    d_len = np.stack([-e_hat, e_hat, zero, zero], axis=1)
+
+    def d_dot_e0(b, corners):
+        """d(e0 . b) for the edge b = sum_k corners[k] x_k."""
+        weights = np.asarray(corners, dtype=float)[None, :, None]
+        return np.stack([-b, b, zero, zero], axis=1) + weights * e0[:, None, :]
+
+    def outer(a, b):
+        return a[:, :, None, None] * b[:, None, :, :]
+
+    def times(s, a):
+        return s[:, None, None, None] * a
+
+    s03, s04, s01, s02 = _dot(e0, e3), _dot(e0, e4), _dot(e0, e1), _dot(e0, e2)
+    d03, d04 = d_dot_e0(e3, [0, -1, 1, 0]), d_dot_e0(e4, [0, -1, 0, 1])
+    d01, d02 = d_dot_e0(e1, [-1, 0, 1, 0]), d_dot_e0(e2, [-1, 0, 0, 1])
+    big_l = length[:, None, None, None]
+    out = np.empty((h, 4, 3, 4, 3))
+    out[:, 2] = -(outer(u1, d_len) + big_l * du1)
+    out[:, 3] = -(outer(u2, d_len) + big_l * du2)
+    g0 = s03[:, None] * u1 + s04[:, None] * u2
+    dg0 = outer(u1, d03) + times(s03, du1) + outer(u2, d04) + times(s04, du2)
+    out[:, 0] = -(dg0 - outer(g0, d_len) / big_l) / big_l
+    g1 = s01[:, None] * u1 + s02[:, None] * u2
+    dg1 = outer(u1, d01) + times(s01, du1) + outer(u2, d02) + times(s02, du2)
+    out[:, 1] = (dg1 - outer(g1, d_len) / big_l) / big_l
+    return out.reshape(h, 12, 12)
+
+
 def dihedral_angles(x: np.ndarray) -> np.ndarray:
     """Signed dihedral angles of hinges from corner positions (h, 4, 3), shape (h,).
 
@@ -125,12 +194,12 @@ def dihedral_angles(x: np.ndarray) -> np.ndarray:
     """
     x0, x1, x2, x3 = x[:, 0], x[:, 1], x[:, 2], x[:, 3]
     e0 = x1 - x0
-    n1 = np.cross(e0, x2 - x0)
-    n2 = np.cross(x3 - x0, e0)
+    n1 = _cross(e0, x2 - x0)
+    n2 = _cross(x3 - x0, e0)
     n1 = n1 / np.linalg.norm(n1, axis=1)[:, None]
     n2 = n2 / np.linalg.norm(n2, axis=1)[:, None]
     e_hat = e0 / np.linalg.norm(e0, axis=1)[:, None]
-    return np.arctan2(_dot(np.cross(n1, n2), e_hat), _dot(n1, n2))
+    return np.arctan2(_dot(_cross(n1, n2), e_hat), _dot(n1, n2))
 
 
 class ShellEnergy:
@@ -280,15 +349,8 @@ class ShellEnergy:
         xh = x[self.topo.hinges]
         g_t = _dihedral_grad(xh).reshape(n_h, 12)
         dw = 2.0 * (self.q @ self.angles(u))
-        # the angles' own curvature: complex step of their analytic gradient
-        # all twelve directions at once: (12 * n_h) hinges, each nudged along one
-        xk = np.repeat(xh[None].astype(complex), 12, axis=0)
-        xk.reshape(12, n_h, 12)[np.arange(12), :, np.arange(12)] += 1j * _STEP
-        h_t = np.moveaxis(
-            _dihedral_grad(xk.reshape(12 * n_h, 4, 3)).reshape(12, n_h, 12).imag / _STEP, 0, 2
-        )
-        h_t = 0.5 * (h_t + np.swapaxes(h_t, 1, 2))
-        blocks.append((dw[:n_h, None, None] * h_t).ravel())
+        # the angles' own curvature (symmetric to rounding)
+        blocks.append((dw[:n_h, None, None] * dihedral_hessian(xh)).ravel())
         # Gauss-Newton part 2 G^T Q G per triangle, G the angles' gradient on its stencil
         f = self.tri.shape[0]
         grad_slots = np.zeros((f, 3, 21))

@@ -33,7 +33,7 @@ __all__ = ["GRIPS", "ShellModel", "ShellState"]
 MAX_STEP = 0.05
 
 #: First step from the flat sheet.
-FIRST_STEP = 0.01
+FIRST_STEP = 0.005
 
 #: Newton iterations of a continuation step, and of a step across a fold.
 STEP_ITERATIONS = 40

@@ -26,6 +26,10 @@ __all__ = ["NewtonResult", "factor", "minimize"]
 #: Armijo constant of the line search.
 _ARMIJO = 1e-4
 
+#: A reused factorisation (chord step) is kept while each step shrinks the
+#: largest gradient entry at least this much.
+CHORD_CONTRACTION = 0.25
+
 
 @dataclass(frozen=True)
 class Factor:
@@ -111,15 +115,35 @@ def minimize(
     e0 = energy(u)
     tau_last = 0.0
     saddle_tol = 1e3 * tol if saddle_tol is None else saddle_tol
+    # a factorisation kept from a full Newton step that converged fast: the next
+    # iterations reuse it (chord steps) while it keeps contracting the gradient
+    chord: Factor | None = None
+    g_last = np.inf
     for it in range(max_iter):
         g = gradient(u)[free]
+        g_max = float(np.max(np.abs(g)))
+        if chord is not None and g_max > CHORD_CONTRACTION * g_last:
+            chord = None
+        if chord is not None and g_max > tol:
+            step = -chord.solve(g)
+            alpha = _line_search(energy, u, free, step, float(g @ step), e0)
+            if alpha == 1.0:
+                u[free] += step
+                e0 = energy(u)
+                g_last = g_max
+                continue
+            chord = None
+        chord = None
         full = hessian(u)
         h = full[free][:, free]
-        fac = factor(h)
+        near = g_max <= saddle_tol
+        # far from an equilibrium after shifted steps, the unshifted matrix's
+        # inertia is not needed: go straight to the shifted one
+        fac = factor(h) if (near or tau_last <= 1e-9) else Factor(None, -1)
         stable = fac.negative == 0
-        if stable and np.max(np.abs(g)) <= tol:
+        if stable and g_max <= tol:
             return NewtonResult(u, it, fac, full)
-        if not stable and np.max(np.abs(g)) <= saddle_tol:
+        if near and fac.negative > 0:
             # at (or near) a saddle, e.g. a symmetric state past a symmetry-breaking
             # bifurcation, Newton's step has no component along the unstable mode:
             # step down the direction of most negative curvature instead
@@ -135,29 +159,38 @@ def minimize(
         if tau > 0.0:
             fac = factor(h + tau * scale)
         while fac.negative != 0:
-            tau = 1e-8 if tau == 0.0 else 10.0 * tau
+            tau = 1e-6 if tau == 0.0 else 10.0 * tau
             if tau > 1e8:
                 raise ConvergenceError("the 3D model's Newton shift grew without bound")
             fac = factor(h + tau * scale)
         step = -fac.solve(g)
-        slope = float(g @ step)
-        alpha = 1.0
-        while True:
-            trial = u.copy()
-            trial[free] += alpha * step
-            e1 = energy(trial)
-            if np.isfinite(e1) and e1 <= e0 + _ARMIJO * alpha * slope:
-                break
-            alpha *= 0.5
-            if alpha < 1e-10:
-                if stable and np.max(np.abs(g)) <= 1e3 * tol:
-                    # rounding floor of the energy: as converged as it gets
-                    return NewtonResult(u, it, fac, full)
-                raise ConvergenceError("the 3D model's line search stalled")
+        alpha = _line_search(energy, u, free, step, float(g @ step), e0)
+        if alpha == 0.0:
+            if stable and g_max <= 1e3 * tol:
+                # rounding floor of the energy: as converged as it gets
+                return NewtonResult(u, it, fac, full)
+            raise ConvergenceError("the 3D model's line search stalled")
+        u[free] += alpha * step
+        e0 = energy(u)
+        if alpha == 1.0 and tau == 0.0:
+            chord, g_last = fac, g_max
         # a step the line search had to shorten asks for a larger shift next time
         tau_last = tau if alpha == 1.0 else max(10.0 * tau, 1e-6)
-        u, e0 = trial, e1
     raise ConvergenceError(f"the 3D model did not converge in {max_iter} Newton steps")
+
+
+def _line_search(energy, u, free, step, slope, e0):
+    """Largest ``alpha`` in 1, 1/2, 1/4, ... with Armijo decrease of the energy
+    along ``step``; 0.0 if none down to 1e-10."""
+    alpha = 1.0
+    while alpha >= 1e-10:
+        trial = u.copy()
+        trial[free] += alpha * step
+        e1 = energy(trial)
+        if np.isfinite(e1) and e1 <= e0 + _ARMIJO * alpha * slope:
+            return alpha
+        alpha *= 0.5
+    return 0.0
 
 
 def _negative_curvature_step(energy, u, free, h, e0, step_size):
