@@ -12,7 +12,7 @@ OUTPUTS  := $(patsubst designs/%.toml,$(OUT)/%.json,$(DESIGNS))
 SOURCES  := $(shell find kirigami_cli -name '*.py')
 
 .PHONY: demo designs test stress lint format bench clean speed-accuracy fig3 golden \
-	shell-refinement fig1-forces validate fidelity
+	shell-refinement fig1-forces validate fidelity engine-fixture
 
 demo: designs
 
@@ -89,8 +89,18 @@ fidelity: $(STAMP)
 	$(BIN)/python bench/fidelity.py --reference 2 --sheets circle,square $(OUT)/fidelity
 
 validate: $(STAMP) validate-engine
+	$(BIN)/python bench/engine_fixture.py --engine $(OUT)/validation \
+		--out $(OUT)/validation/pyelastica_circle.json
+	@cmp -s $(OUT)/validation/pyelastica_circle.json tests/data/pyelastica_circle.json || \
+		echo "note: the engine's circle differs from tests/data/pyelastica_circle.json (make engine-fixture)"
 	$(BIN)/python -m pytest -m slow
 	$(BIN)/python bench/shell_validation.py --refinement 1 --grip jaw \
 		--engine $(OUT)/validation/engine_fig1.json $(OUT)/validation/fig1-models
+
+# The small case of the engine's validation the default suite keeps, refreshed on
+# purpose from out/validation (review the diff before committing it).
+engine-fixture: $(STAMP)
+	$(BIN)/python bench/engine_fixture.py --engine $(OUT)/validation
+	git diff --stat tests/data
 
 include bench/engine.mk
