@@ -9,7 +9,7 @@ engine's answer is data.
 
 Usage::
 
-    python bench/engine_fixture.py [--engine out/validation] [--out tests/data/pyelastica_circle.json]
+    python bench/engine_fixture.py [--engine out/validation] [--out FILE.json]
 """
 
 from __future__ import annotations
