@@ -270,7 +270,7 @@ _SHEET_KEYS = (
     type=float,
     default=defaults.TOLERANCE,
     show_default=True,
-    help="For --method auto: max backbone deviation, % of target length.",
+    help="For --method auto: surface distance to the target, % of target length.",
 )
 @click.option(
     "--max-error",

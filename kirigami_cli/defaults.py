@@ -14,10 +14,11 @@ METHODS = ("affine", "local", "optimize", "auto")
 #: Default inverse method: the paper's affine map (Eq. 8).
 METHOD = "affine"
 
-#: Shape tolerance of ``auto``: max backbone deviation, % of target length.
+#: Shape tolerance of ``auto``: the surface distance between prediction and
+#: target (both ways, the whole sheet), % of target length.
 TOLERANCE = 3.0
 
-#: A verified design whose prediction misses the target backbone by more than this
+#: A verified design whose predicted surface misses the target's by more than this
 #: (% of target length) is refused: the file would not make the shape.
 MAX_ERROR = 20.0
 

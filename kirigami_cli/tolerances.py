@@ -37,6 +37,11 @@ SPAN_OVERLAP = 0.99
 
 # ------------------------------------------------------------------- design
 
+#: Spacing (mm) of the points the surface distance between a prediction and its
+#: target is measured on: the nearest-point distance of the samples is within
+#: about half of it of the distance between the surfaces themselves.
+SURFACE_SPACING = 0.25
+
 #: Grip travel (mm) below which a stretch cannot be applied with control: a
 #: nearly flat target needs almost no strain, and a few hundredths of a millimetre
 #: of slack in the grips would decide the shape.

@@ -37,13 +37,14 @@ def kirigami_exe() -> str:
     return found
 
 
-#: A minimal valid target: a circle-arc backbone, round cross-sections.
+#: A minimal valid target: a circle-arc backbone (a spherical cap 10 mm high over
+#: 40 mm), round cross-sections.
 DOME = """
 units = "mm"
 name = "dome"
 
 [backbone]
-segments = [{ type = "arc", center = [0.0, 0.0], radius = 20.0, start_angle = 180.0, end_angle = 0.0 }]
+segments = [{ type = "arc", center = [0.0, -15.0], radius = 25.0, start_angle = 143.13010235415598, end_angle = 36.86989764584402 }]
 
 [geodesic]
 apex_to_chord = 0.5

@@ -336,7 +336,9 @@ def test_a_method_that_cannot_handle_the_target_refuses_it():
     design = make_design(target, Options(method="auto", tolerance=5.0, boundary_samples=32))
     tried = {t["method"]: t for t in design.report["methods_tried"]}
     assert tried["local"]["refused"].startswith("local isometry infeasible")
-    assert "backbone_max_percent" in tried["affine"] and design.mapping.method == "optimize"
+    assert "surface_max_percent" in tried["affine"] and "surface_max_percent" in tried["optimize"]
+    best = min(("affine", "optimize"), key=lambda m: tried[m]["surface_max_percent"])
+    assert design.mapping.method == best
 
 
 def test_a_layout_failure_in_auto_is_not_taken_for_a_refusal(monkeypatch):

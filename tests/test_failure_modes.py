@@ -5,6 +5,8 @@ a traceback, a NaN or a file that would not work.
 """
 
 import math
+import re
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -16,7 +18,7 @@ from kirigami_cli.design.pipeline import Options, make_design
 from kirigami_cli.errors import DesignError, KirigamiError
 from kirigami_cli.io.target_file import load_target, parse_target
 
-ARC = '[{ type = "arc", center = [0.0, 0.0], radius = 20.0, start_angle = 180.0, end_angle = 0.0 }]'
+ARC = '[{ type = "arc", center = [0.0, -15.0], radius = 25.0, start_angle = 143.13010235415598, end_angle = 36.86989764584402 }]'
 FAST = Options(method="affine", boundary_samples=48)
 
 
@@ -42,8 +44,10 @@ def test_auto_reports_why_local_was_skipped():
     )
     tried = {t["method"]: t for t in design.report["methods_tried"]}
     assert "local isometry infeasible" in tried["local"]["refused"]
-    assert design.mapping.method == "optimize"
-    assert design.verification.error.score <= 5.0
+    # optimize went on from affine and may keep it: auto takes the closer
+    scores = {m: t["surface_max_percent"] for m, t in tried.items() if "refused" not in t}
+    assert set(scores) == {"affine", "optimize"} and scores["optimize"] <= scores["affine"]
+    assert design.verification.error.score == min(scores.values())
 
 
 def test_ends_touching_limit_is_refused(write_target):
@@ -71,9 +75,32 @@ def test_standing_cone_cross_section_is_not_an_elastica(write_target):
         make_design(load_target(write_target(text)), FAST)
 
 
-def test_prediction_far_from_target_is_refused_with_its_place():
-    with pytest.raises(DesignError, match=r"miss the backbone by up to .* at x = -?\d"):
+def test_prediction_far_from_target_is_refused_with_its_place_and_cause():
+    # the droplet's worst gap is at its round tip, beyond the last ribbon: no inverse
+    # method changes that, so none is suggested
+    with pytest.raises(DesignError) as refused:
         make_design(load_target(DESIGNS / "droplet.toml"), Options(max_error=1.0))
+    message = refused.value.message
+    assert re.search(r"misses the target's by up to .* at x = 10\.\d+ mm, z = \d", message)
+    assert "beyond the outermost ribbons" in message and "--method" not in message
+
+
+def test_a_refusal_suggests_optimize_only_where_it_was_not_tried(write_target):
+    # a tall narrow spike: the worst gap is among the ribbons
+    text = DOME.replace(
+        '{ type = "arc", center = [0.0, -15.0], radius = 25.0, start_angle = 143.13010235415598, '
+        "end_angle = 36.86989764584402 }",
+        '{ type = "polyline", points = [[-20, 0], [0, 14], [20, 0]] }',
+    )
+    target = load_target(write_target(text))
+    strict = replace(FAST, max_error=0.5)
+    with pytest.raises(DesignError) as affine:
+        make_design(target, replace(strict, method="affine"))
+    assert "straight ribbons cannot follow" in affine.value.message
+    assert affine.value.message.endswith("(try --method optimize)")
+    with pytest.raises(DesignError) as optimize:
+        make_design(target, replace(strict, method="optimize"))
+    assert "--method" not in optimize.value.message
 
 
 def test_optimize_result_is_on_a_stable_branch():

@@ -299,7 +299,7 @@ def test_an_inf_coordinate_is_one_line_without_warnings(tmp_path):
     target = tmp_path / "t.toml"
     target.write_text(
         DOME.replace(
-            'segments = [{ type = "arc", center = [0.0, 0.0]',
+            'segments = [{ type = "arc", center = [0.0, -15.0]',
             'segments = [{ type = "arc", center = [inf, 0.0]',
         ),
         encoding="utf-8",

@@ -78,7 +78,7 @@ def test_close_upper_half_mirrors_and_adds_grip_edges():
 def test_steep_boundary_has_no_eta_x(write_target):
     # a spike 4 mm long in x but 20 mm high: widening by eta_y alone exceeds its length
     text = DOME.replace(
-        '[{ type = "arc", center = [0.0, 0.0], radius = 20.0, start_angle = 180.0, end_angle = 0.0 }]',
+        '[{ type = "arc", center = [0.0, -15.0], radius = 25.0, start_angle = 143.13010235415598, end_angle = 36.86989764584402 }]',
         '[{ type = "polyline", points = [[0, 0], [2, 20], [4, 0]] }]',
     )
     with pytest.raises(DesignError, match=r"^no eta_x exists: the boundary rises 40 mm"):

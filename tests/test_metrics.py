@@ -15,7 +15,15 @@ from scipy.optimize import brentq
 from scipy.spatial.distance import directed_hausdorff
 from scipy.special import ellipe, ellipk
 
-from kirigami_cli.design.metrics import ShapeError, shape_error, target_surface
+from kirigami_cli.design import metrics as metrics_module
+from kirigami_cli.design.metrics import (
+    ShapeError,
+    cross_section_deviation,
+    sample_triangles,
+    shape_error,
+    target_surface,
+    target_surface_mesh,
+)
 
 M_ROUND = 0.324761659287  # h/c = 1/2 (docs/mapping.md), cf. tests/golden/*.json
 
@@ -58,7 +66,7 @@ def test_a_shape_against_itself_has_zero_error(dome):
     err = shape_error(backbone, upper, points, *_self_prediction(dome))
     assert err.backbone_max == 0.0 and err.backbone_rms == 0.0
     assert err.boundary_max == 0.0 and err.boundary_rms == 0.0
-    assert err.surface_hausdorff == 0.0
+    assert err.surface_max == 0.0
     assert err.score == 0.0
     assert err.length == 30.0
 
@@ -68,7 +76,7 @@ def test_a_prediction_bulging_the_other_way_counts_as_the_same_shape(dome):
     backbone, upper, points = dome
     apex, pu, pp = _self_prediction(dome)
     err = shape_error(backbone, upper, points, apex * [1, -1], pu, pp * [1, 1, -1])
-    assert err.backbone_max == 0.0 and err.surface_hausdorff == 0.0
+    assert err.backbone_max == 0.0 and err.surface_max == 0.0
 
 
 @settings(max_examples=30, deadline=None, derandomize=True)
@@ -93,7 +101,7 @@ def test_backbone_error_is_the_apex_offset_at_interpolated_stations(dz, a, b):
     assert err.backbone_max == pytest.approx(dev.max(), abs=1e-12)
     assert err.backbone_rms == pytest.approx(math.sqrt(float(np.mean(dev**2))), abs=1e-12)
     assert err.backbone_max_x == x_p[int(np.argmax(dev))]
-    assert err.score == pytest.approx(100.0 * dev.max() / 40.0, abs=1e-10)
+    assert err.backbone_score == pytest.approx(100.0 * dev.max() / 40.0, abs=1e-10)
 
 
 def test_a_backbone_lifted_by_d_misses_by_exactly_d(dome):
@@ -103,7 +111,7 @@ def test_a_backbone_lifted_by_d_misses_by_exactly_d(dome):
     err = shape_error(backbone, upper, points, apex + [0.0, d], pu, pp)
     assert err.backbone_max == pytest.approx(d, rel=1e-12)
     assert err.backbone_rms == pytest.approx(d, rel=1e-12)
-    assert err.boundary_max == 0.0 and err.surface_hausdorff == 0.0
+    assert err.boundary_max == 0.0 and err.surface_max == 0.0
 
 
 def test_boundary_error_over_the_overlap_only_and_in_any_point_order(dome):
@@ -126,7 +134,7 @@ def test_flat_surface_lifted_by_d_is_exactly_d_away():
     grid = np.column_stack([gx.ravel(), gy.ravel(), np.full(gx.size, 2.0)])
     line = np.array([[0.0, 1.0], [10.0, 1.0]])
     err = shape_error(line, line, grid, line, line, grid + [0.0, 0.0, 0.4])
-    assert err.surface_hausdorff == pytest.approx(0.4, rel=1e-12)
+    assert err.surface_max == pytest.approx(0.4, rel=1e-12)
 
 
 @settings(max_examples=30, deadline=None, derandomize=True)
@@ -140,9 +148,9 @@ def test_surface_distance_is_the_symmetric_hausdorff_distance(seed, n, k):
     err = shape_error(line, line, target, line, line, pred)
     folded = pred * [1.0, 1.0, 1.0]
     folded[:, 2] = np.abs(folded[:, 2])
-    assert err.surface_hausdorff == pytest.approx(_hausdorff(target, folded), rel=1e-12)
+    assert err.surface_max == pytest.approx(_hausdorff(target, folded), rel=1e-12)
     ref = max(directed_hausdorff(target, folded)[0], directed_hausdorff(folded, target)[0])
-    assert err.surface_hausdorff == pytest.approx(ref, rel=1e-12)
+    assert err.surface_max == pytest.approx(ref, rel=1e-12)
 
 
 def test_surface_distance_counts_both_directions():
@@ -151,34 +159,79 @@ def test_surface_distance_counts_both_directions():
     stray = np.array([[1.0, 3.0, 1.0]])
     line = np.array([[0.0, 1.0], [2.0, 1.0]])
     with_stray = np.vstack([base, stray])
-    a = shape_error(line, line, base, line, line, with_stray).surface_hausdorff
-    b = shape_error(line, line, with_stray, line, line, base).surface_hausdorff
+    a = shape_error(line, line, base, line, line, with_stray).surface_max
+    b = shape_error(line, line, with_stray, line, line, base).surface_max
     assert a == b == pytest.approx(3.0)
 
 
 def test_percentages_are_of_the_targets_length():
     err = ShapeError(
+        surface_max=3.0,
         backbone_max=1.5,
         backbone_rms=0.5,
         boundary_max=2.0,
         boundary_rms=1.0,
-        surface_hausdorff=3.0,
         length=60.0,
+        cross_section_max=1.2,
         backbone_max_x=12.5,
+        surface_max_at=(1.0, 2.0, 3.0),
     )
     d = err.as_dict()
     assert d["target_length_mm"] == 60.0 and d["backbone_max_at_x_mm"] == 12.5
-    for key in (
-        "backbone_max",
-        "backbone_rms",
-        "boundary_max",
-        "boundary_rms",
-        "surface_hausdorff",
-    ):
+    assert d["surface_max_at_mm"] == [1.0, 2.0, 3.0]
+    for key in metrics_module._PARTS:
         assert d[f"{key}_mm"] == getattr(err, key)
         assert d[f"{key}_percent"] == pytest.approx(100.0 * getattr(err, key) / 60.0, rel=1e-15)
-    assert len(d) == 12
-    assert err.score == d["backbone_max_percent"] == pytest.approx(2.5)
+    assert len(d) == 15
+    # the headline is the surface distance, the backbone one of its parts
+    assert err.score == d["surface_max_percent"] == pytest.approx(5.0)
+    assert err.backbone_score == d["backbone_max_percent"] == pytest.approx(2.5)
+    assert "surface 3 mm (5.00 % of length" in err.summary()
+    assert "backbone 1.5, outline 2, cross-sections 1.2 mm" in err.summary()
+
+
+def test_the_place_of_the_surface_distance_is_the_farther_point():
+    base = np.array([[0.0, 0.0, 1.0], [1.0, 0.0, 1.0], [2.0, 0.0, 1.0]])
+    line = np.array([[0.0, 1.0], [2.0, 1.0]])
+    stray = np.vstack([base, [[1.0, 0.0, 4.0]]])
+    assert shape_error(line, line, base, line, line, stray).surface_max_at == (1.0, 0.0, 4.0)
+    assert shape_error(line, line, stray, line, line, base).surface_max_at == (1.0, 0.0, 4.0)
+
+
+@settings(max_examples=25, deadline=None, derandomize=True)
+@given(seed=st.integers(0, 2**32 - 1), spacing=st.floats(0.05, 2.0))
+def test_triangle_samples_lie_on_the_triangles_and_are_dense(seed, spacing):
+    rng = np.random.default_rng(seed)
+    verts = rng.uniform(-3.0, 3.0, (5, 3))
+    faces = np.array([[0, 1, 2], [1, 3, 2], [2, 3, 4]])
+    pts = sample_triangles(verts, faces, spacing)
+    # every sample is a convex combination of one triangle's corners: its distance
+    # to that triangle's plane is zero and its barycentric weights are in [0, 1]
+    on_some = np.zeros(len(pts), dtype=bool)
+    for f in faces:
+        a, b, c = verts[f]
+        m = np.column_stack([b - a, c - a])
+        w, *_ = np.linalg.lstsq(m, (pts - a).T, rcond=None)
+        back = a + (m @ w).T
+        inside = (w >= -1e-9).all(axis=0) & (w.sum(axis=0) <= 1 + 1e-9)
+        on_some |= inside & (np.linalg.norm(back - pts, axis=1) < 1e-9)
+    assert on_some.all()
+    # dense: any point of a triangle is within one spacing of a sample
+    w = rng.dirichlet([1.0, 1.0, 1.0], size=200)
+    probe = np.einsum("nc,cd->nd", w, verts[faces[1]])
+    gap = np.min(np.linalg.norm(probe[:, None] - pts[None], axis=2), axis=1)
+    assert gap.max() <= spacing
+
+
+def test_cross_section_deviation_of_the_target_itself_is_zero_and_of_a_lifted_copy_is_d():
+    x = np.linspace(0.0, 30.0, 61)
+    upper = np.column_stack([x, 8.0 * (1.0 - ((x - 15.0) / 15.0) ** 2)])
+    verts, faces = target_surface_mesh(upper, upper, M_ROUND, stations=12, per_ribbon=201)
+    curves = verts.reshape(12, 201, 3)
+    assert cross_section_deviation(curves, upper, M_ROUND) < 1e-9
+    lifted = curves + [0.0, 0.0, 0.3]
+    assert cross_section_deviation(lifted, upper, M_ROUND) == pytest.approx(0.3, rel=1e-3)
+    assert faces.shape == (2 * 11 * 200, 3)
 
 
 def test_length_is_the_targets_grip_to_grip_span_along_x(dome):

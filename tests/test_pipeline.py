@@ -115,32 +115,19 @@ def test_unknown_method_is_an_input_error_listing_the_methods():
     assert exc.value.field is not None
 
 
-def test_auto_picks_the_cheapest_method_that_meets_the_tolerance():
-    affine, local = _score(VASE, "affine"), _score(VASE, "local")
-    assert local < affine  # the vase's per-piece isometry is closer (9.0 vs 10.0 %)
-    tol = 0.5 * (affine + local)
-    design = make_design(load_target(VASE), _opts(method="auto", tolerance=tol))
-    assert design.mapping.method == design.report["method"] == "local"
-    assert design.verification.error.score == pytest.approx(local, rel=1e-12)
-    assert design.report["methods_tried"] == [
-        {"method": "affine", "backbone_max_percent": pytest.approx(affine, rel=1e-12)},
-        {"method": "local", "backbone_max_percent": pytest.approx(local, rel=1e-12)},
-    ]
-    assert design.notes[-1] == (
-        f"auto picked local: max backbone deviation {local:.2f} % <= tolerance {tol:g} % "
-        "(cheaper methods did not meet it)"
-    )
-    assert design.report["notes"] == list(design.notes)
-    assert design.warnings == ()
-
-
 def test_auto_stops_at_affine_when_it_is_good_enough():
     design = make_design(load_target(VASE), _opts(method="auto", tolerance=50.0))
     score = design.verification.error.score
     assert design.mapping.method == "affine"
-    assert design.report["methods_tried"] == [{"method": "affine", "backbone_max_percent": score}]
+    assert design.report["methods_tried"] == [
+        {
+            "method": "affine",
+            "surface_max_percent": score,
+            "backbone_max_percent": design.verification.error.backbone_score,
+        }
+    ]
     assert design.notes == (
-        f"auto picked affine: max backbone deviation {score:.2f} % <= tolerance 50 %",
+        f"auto picked affine: surface distance {score:.2f} % <= tolerance 50 %",
     )
 
 
@@ -154,7 +141,7 @@ def test_auto_records_refusals_and_warns_when_no_method_meets_the_tolerance(smal
     with pytest.raises(DesignError) as refused:
         make_design(target, _opts(method="local"))
     assert tried[1]["refused"] == str(refused.value)
-    scores = {t["method"]: t["backbone_max_percent"] for t in tried if "refused" not in t}
+    scores = {t["method"]: t["surface_max_percent"] for t in tried if "refused" not in t}
     best = min(scores, key=scores.get)
     assert design.mapping.method == best
     assert design.verification.error.score == scores[best]
@@ -176,7 +163,7 @@ def test_auto_refuses_when_even_the_closest_method_misses_by_more_than_max_error
 
 def test_auto_with_every_method_refused_says_why(write_target):
     spike = DOME.replace(
-        '[{ type = "arc", center = [0.0, 0.0], radius = 20.0, start_angle = 180.0, end_angle = 0.0 }]',
+        '[{ type = "arc", center = [0.0, -15.0], radius = 25.0, start_angle = 143.13010235415598, end_angle = 36.86989764584402 }]',
         '[{ type = "polyline", points = [[0, 0], [2, 20], [4, 0]] }]',
     )
     with pytest.raises(

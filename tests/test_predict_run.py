@@ -183,7 +183,7 @@ def test_a_target_is_compared_at_its_design_strain_only():
     assert at_design.report()["design_strain"] == src.design_strain
     last = at_design.summary().splitlines()[-1]
     score = at_design.check.error.score
-    assert last.startswith("  against the target: backbone max ") and f"({score:.2f} %" in last
+    assert last.startswith("  against the target: surface ") and f"({score:.2f} %" in last
     # the design strain last in a sweep: compared there; any other last strain: not compared
     swept = run_prediction(VASE, [0.05, src.design_strain], **FAST)
     assert swept.check is not None and swept.check.strain == src.design_strain

@@ -139,7 +139,9 @@ def test_result_re_predicted_from_a_fresh_start_lands_on_the_same_state(setup, r
     shape, _, _, kwargs = setup
     result, _, _ = run
     fresh = verify(shape, result.precursor, result.strain, **kwargs)
-    assert fresh.error.as_dict() == pytest.approx(result.verification.error.as_dict(), rel=1e-9)
+    got, want = fresh.error.as_dict(), result.verification.error.as_dict()
+    assert got.pop("surface_max_at_mm") == pytest.approx(want.pop("surface_max_at_mm"), abs=1e-9)
+    assert got == pytest.approx(want, rel=1e-9)
     assert np.array_equal(fresh.prediction.buckled, result.verification.prediction.buckled)
     np.testing.assert_allclose(fresh.prediction.state, result.verification.prediction.state)
 
@@ -190,7 +192,7 @@ def test_pipeline_optimize_reports_the_refinement(monkeypatch):
     np.testing.assert_array_equal(design.precursor.outline, got.precursor.outline)
     assert design.verification is got.verification
     assert design.notes[0] == (
-        f"refined in {got.evaluations} forward solves: max backbone deviation "
+        f"refined in {got.evaluations} forward solves: surface distance "
         + " -> ".join(f"{h:.2f}" for h in got.history)
         + " % of length"
     )

@@ -36,7 +36,7 @@ def test_bundled_vase_has_tangent_arcs_and_grip_edges():
 def test_csv_segment_is_read_relative_to_the_toml(tmp_path):
     (tmp_path / "profile.csv").write_text("x,z\n# comment\n-10,0\n0,5\n10,0\n")
     text = DOME.replace(
-        '[{ type = "arc", center = [0.0, 0.0], radius = 20.0, start_angle = 180.0, end_angle = 0.0 }]',
+        '[{ type = "arc", center = [0.0, -15.0], radius = 25.0, start_angle = 143.13010235415598, end_angle = 36.86989764584402 }]',
         '[{ type = "csv", file = "profile.csv" }]',
     )
     (tmp_path / "t.toml").write_text(text)
@@ -64,7 +64,7 @@ def test_half_geodesic_is_mirrored(write_target):
     assert g[:, 1].max() == pytest.approx(3.0)
 
 
-ARC = '{ type = "arc", center = [0.0, 0.0], radius = 20.0, start_angle = 180.0, end_angle = 0.0 }'
+ARC = '{ type = "arc", center = [0.0, -15.0], radius = 25.0, start_angle = 143.13010235415598, end_angle = 36.86989764584402 }'
 
 BAD_CASES = [
     ("malformed TOML", DOME.replace("[sheet]", "[sheet"), r"is not valid TOML"),
@@ -126,12 +126,12 @@ BAD_CASES = [
     ),
     (
         "radius nan",
-        DOME.replace("radius = 20.0", "radius = nan"),
+        DOME.replace("radius = 25.0", "radius = nan"),
         r"segments\[0\].radius: must be finite",
     ),
     (
         "point shape",
-        DOME.replace("center = [0.0, 0.0]", "center = [0.0]"),
+        DOME.replace("center = [0.0, -15.0]", "center = [0.0]"),
         r"center: must be a point",
     ),
     (
@@ -147,7 +147,10 @@ BAD_CASES = [
     (
         "backbone below the sheet",
         DOME.replace(
-            "start_angle = 180.0, end_angle = 0.0", "start_angle = 180.0, end_angle = 360.0"
+            "center = [0.0, -15.0], radius = 25.0, start_angle = 143.13010235415598, "
+            "end_angle = 36.86989764584402",
+            "center = [0.0, 15.0], radius = 25.0, start_angle = 216.86989764584402, "
+            "end_angle = 323.13010235415598",
         ),
         r"^backbone: z must be >= 0",
     ),
@@ -169,7 +172,7 @@ BAD_CASES = [
         DOME.replace(ARC, '{ type = "csv", file = "nope.csv" }'),
         r"^backbone.segments\[0\].file: CSV file not found",
     ),
-    ("absurd size", DOME.replace("radius = 20.0", "radius = 1e6"), r"radius: must be <= 1500"),
+    ("absurd size", DOME.replace("radius = 25.0", "radius = 1e6"), r"radius: must be <= 1500"),
     (
         "absurd ribbon count",
         DOME.replace("ribbon_width = 1.5", "ribbon_count = 1000000"),

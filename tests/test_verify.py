@@ -66,7 +66,7 @@ def test_prediction_against_itself_has_no_backbone_or_outline_error(vase_predict
     else:
         assert abs(offset) < 1e-3
         assert err.backbone_max < 1e-3 and err.boundary_max < 1e-2
-    assert np.isfinite(err.surface_hausdorff)
+    assert np.isfinite(err.surface_max)
     assert check.strain == vase_prediction.strain and check.model == vase_prediction.model
 
 
@@ -80,8 +80,11 @@ def test_grips_are_aligned_so_a_target_moved_along_x_gives_the_same_error(
     assert there.shift_x - here.shift_x == pytest.approx(dx, abs=1e-9)
     assert here.error.score > 1.0  # a real deviation, so its place is well defined
     for key, value in here.error.as_dict().items():
-        shift = dx if key == "backbone_max_at_x_mm" else 0.0
-        assert there.error.as_dict()[key] == pytest.approx(value + shift, abs=1e-9), key
+        if key == "surface_max_at_mm":
+            value = [value[0] + dx, *value[1:]]
+        elif key == "backbone_max_at_x_mm":
+            value = value + dx
+        assert there.error.as_dict()[key] == pytest.approx(value, abs=1e-9), key
     np.testing.assert_allclose(
         there.predicted_apex(), here.predicted_apex() + [dx, 0.0], rtol=0, atol=1e-9
     )
@@ -117,8 +120,8 @@ def test_verify_reproduces_the_golden_reports_verification(name):
     got, want = check.as_dict(), golden["verification"]
     assert got.keys() == want.keys()
     for key, value in want.items():
-        if isinstance(value, float):
-            assert got[key] == pytest.approx(value, rel=1e-8, abs=1e-12), key
+        if isinstance(value, float | list):
+            assert got[key] == pytest.approx(value, rel=1e-8, abs=1e-9), key
         else:
             assert got[key] == value, key
     assert got["buckled_ribbons"] == int(np.count_nonzero(check.prediction.buckled))

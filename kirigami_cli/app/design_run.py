@@ -268,11 +268,7 @@ class DesignRun:
         check = d.verification
         if check is not None:
             e = check.error
-            lines.append(
-                f"  verified ({check.model} model at eps_re): backbone max "
-                f"{e.backbone_max:.3g} mm ({e.score:.2f} % of length), "
-                f"rms {e.backbone_rms:.3g} mm; outline max {e.boundary_max:.3g} mm"
-            )
+            lines.append(f"  verified ({check.model} model at eps_re): {e.summary()}")
         else:
             lines.append("  not verified (--no-verify)")
         lines += [f"  {note}" for note in d.notes]

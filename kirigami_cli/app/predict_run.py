@@ -218,10 +218,7 @@ class PredictionRun:
             )
         if self.check is not None:
             e = self.check.error
-            lines.append(
-                f"  against the target: backbone max {e.backbone_max:.3g} mm "
-                f"({e.score:.2f} % of length), rms {e.backbone_rms:.3g} mm"
-            )
+            lines.append(f"  against the target: {e.summary()}")
         return "\n".join(lines)
 
 

@@ -11,7 +11,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.spatial import cKDTree
+from scipy.spatial.distance import directed_hausdorff
 
 from kirigami_cli.mechanics import elastica
 
@@ -20,54 +20,136 @@ from kirigami_cli.mechanics import elastica
 class ShapeError:
     """Deviation of a prediction from its target.
 
+    The headline (:attr:`score`) is the surface distance: the symmetric
+    Hausdorff distance between the predicted sheet (ribbons and boundary band)
+    and the target surface, the largest gap seen from either side. Its parts say
+    where it comes from: the front view (backbone), the top view (outline) and
+    the cross-sections (each ribbon against the target's section at its x).
+
     Attributes
     ----------
+    surface_max : float
+        Symmetric Hausdorff distance between the sampled surfaces (mm).
     backbone_max, backbone_rms : float
         ``|z_pred - z_target|`` of the ribbon apexes at the predicted ribbon
         stations (mm).
     boundary_max, boundary_rms : float
         ``|y_pred - y_target|`` of the deformed outline's half-width (mm).
-    surface_hausdorff : float
-        Symmetric Hausdorff distance between the sampled surfaces (mm).
+    cross_section_max : float
+        Largest distance, in the Y-Z plane and both ways, between a ribbon's
+        curve and the target's cross-section at the ribbon's apex x (mm); NaN
+        when no ribbon curves were given.
     length : float
         Target length along X (mm), the scale of the percentages.
     backbone_max_x : float
         Target-frame x of the ribbon with the largest backbone deviation (mm).
+    surface_max_at : tuple of float
+        Where the surface distance is largest: the farther point of the pair
+        (target frame, mm).
     """
 
+    surface_max: float
     backbone_max: float
     backbone_rms: float
     boundary_max: float
     boundary_rms: float
-    surface_hausdorff: float
     length: float
+    cross_section_max: float = float("nan")
     backbone_max_x: float = float("nan")
+    surface_max_at: tuple[float, float, float] = (float("nan"),) * 3
 
     @property
     def score(self) -> float:
-        """The one number methods are ranked by: max backbone deviation, % of length."""
+        """The one number designs are ranked by: the surface distance, % of length."""
+        return 100.0 * self.surface_max / self.length
+
+    @property
+    def backbone_score(self) -> float:
+        """Max backbone deviation, % of length (the front view alone)."""
         return 100.0 * self.backbone_max / self.length
+
+    def summary(self) -> str:
+        """One line: the headline with its place, then its parts (mm)."""
+        x, _, z = self.surface_max_at
+        parts = f"backbone {self.backbone_max:.3g}, outline {self.boundary_max:.3g}"
+        if np.isfinite(self.cross_section_max):
+            parts += f", cross-sections {self.cross_section_max:.3g}"
+        return (
+            f"surface {self.surface_max:.3g} mm ({self.score:.2f} % of length, worst at "
+            f"x = {x:.4g}, z = {z:.3g} mm); parts: {parts} mm"
+        )
 
     def as_dict(self) -> dict:
         """JSON-ready: each deviation in mm and in % of the target length."""
-        out = {"target_length_mm": self.length, "backbone_max_at_x_mm": self.backbone_max_x}
-        for key in (
-            "backbone_max",
-            "backbone_rms",
-            "boundary_max",
-            "boundary_rms",
-            "surface_hausdorff",
-        ):
+        out = {
+            "target_length_mm": self.length,
+            "backbone_max_at_x_mm": self.backbone_max_x,
+            "surface_max_at_mm": [float(v) for v in self.surface_max_at],
+        }
+        for key in _PARTS:
             value = getattr(self, key)
             out[f"{key}_mm"] = value
             out[f"{key}_percent"] = 100.0 * value / self.length
         return out
 
 
-def target_surface(
+_PARTS = (
+    "surface_max",
+    "backbone_max",
+    "backbone_rms",
+    "boundary_max",
+    "boundary_rms",
+    "cross_section_max",
+)
+
+
+def sample_triangles(vertices: np.ndarray, faces: np.ndarray, spacing: float) -> np.ndarray:
+    """Points on a triangle mesh no farther than about ``spacing`` apart.
+
+    Each triangle gets a barycentric grid of ``k`` divisions per edge, ``k``
+    from its longest edge, so a nearest-point distance measured on the samples
+    is within about ``spacing / 2`` of the distance to the surface itself.
+
+    Parameters
+    ----------
+    vertices : ndarray, shape (v, 3)
+    faces : ndarray of int, shape (f, 3)
+    spacing : float
+        mm.
+
+    Returns
+    -------
+    ndarray, shape (p, 3)
+        The vertices, then the new points (shared edges sampled twice).
+    """
+    if spacing <= 0:
+        raise ValueError(f"spacing must be > 0 (got {spacing!r})")
+    faces = np.asarray(faces, dtype=np.int64)
+    if faces.size == 0:
+        return np.asarray(vertices, dtype=float).copy()
+    p = np.asarray(vertices, dtype=float)[faces]  # (f, 3, 3)
+    edge = np.linalg.norm(p - np.roll(p, 1, axis=1), axis=2).max(axis=1)
+    divisions = np.maximum(1, np.ceil(edge / spacing).astype(int))
+    out = [np.asarray(vertices, dtype=float)]
+    for k in np.unique(divisions):
+        if k == 1:
+            continue
+        i, j = np.meshgrid(np.arange(k + 1), np.arange(k + 1), indexing="ij")
+        keep = (i + j <= k) & ~(
+            ((i == 0) & (j == 0)) | ((i == k) & (j == 0)) | ((i == 0) & (j == k))
+        )
+        w = np.column_stack([i[keep], j[keep]]) / k  # weights of corners 1 and 2
+        bary = np.column_stack([1.0 - w.sum(axis=1), w])  # (q, 3)
+        tri = p[divisions == k]
+        out.append(np.einsum("qc,fcd->fqd", bary, tri).reshape(-1, 3))
+    return np.vstack(out)
+
+
+def target_surface_mesh(
     backbone: np.ndarray, upper: np.ndarray, m: float, stations: int = 60, per_ribbon: int = 41
-) -> np.ndarray:
-    """Sample the target surface: at each station an elastica across the chord ``2 y(x)``.
+) -> tuple[np.ndarray, np.ndarray]:
+    """Triangulate the target surface: at each station an elastica across the chord
+    ``2 y(x)``, neighbouring stations joined.
 
     Parameters
     ----------
@@ -80,20 +162,87 @@ def target_surface(
 
     Returns
     -------
-    ndarray, shape (stations * per_ribbon, 3)
+    vertices : ndarray, shape (stations * per_ribbon, 3)
+        Station by station (stations where ``y(x) <= 0`` left out).
+    faces : ndarray of int, shape (f, 3)
     """
+    del backbone
     xs = np.linspace(upper[0, 0], upper[-1, 0], stations + 2)[1:-1]
     half = np.interp(xs, upper[:, 0], upper[:, 1])
-    rho = float(elastica.chord_ratio(m))
     s_unit = np.linspace(-0.5, 0.5, per_ribbon)
-    pts = []
-    for x, h in zip(xs, half, strict=True):
+    rows, kept = [], []
+    for k, (x, h) in enumerate(zip(xs, half, strict=True)):
         if h <= 0:
             continue
-        length = 2.0 * h / rho
-        y, z = elastica.shape(m, length, s_unit * length)
-        pts.append(np.column_stack([np.full_like(y, x), y, z]))
-    return np.vstack(pts)
+        rows.append(_section(x, h, m, s_unit))
+        kept.append(k)
+    verts = np.vstack(rows)
+    faces = []
+    q = per_ribbon
+    for a in range(len(kept) - 1):
+        if kept[a + 1] != kept[a] + 1:
+            continue  # a station left out: the surface has a gap there
+        i = a * q + np.arange(q - 1)
+        j = i + q
+        faces.append(np.column_stack([i, i + 1, j + 1]))
+        faces.append(np.column_stack([i, j + 1, j]))
+    tri = np.vstack(faces) if faces else np.zeros((0, 3), dtype=np.int64)
+    return verts, tri
+
+
+def target_surface(
+    backbone: np.ndarray, upper: np.ndarray, m: float, stations: int = 60, per_ribbon: int = 41
+) -> np.ndarray:
+    """The vertices of :func:`target_surface_mesh`, shape (p, 3)."""
+    return target_surface_mesh(backbone, upper, m, stations, per_ribbon)[0]
+
+
+def _section(x: float, half: float, m: float, s_unit: np.ndarray) -> np.ndarray:
+    """The target's cross-section at ``x``: an elastica of chord ``2 half``, (n, 3)."""
+    length = 2.0 * half / float(elastica.chord_ratio(m))
+    y, z = elastica.shape(m, length, s_unit * length)
+    return np.column_stack([np.full_like(y, x), y, z])
+
+
+def cross_section_deviation(curves: np.ndarray, upper: np.ndarray, m: float) -> float:
+    """Largest Y-Z distance between each ribbon and the target's section at its apex x.
+
+    Parameters
+    ----------
+    curves : ndarray, shape (r, s, 3)
+        Predicted ribbon centre lines in the target frame (z compared as ``|z|``).
+    upper : ndarray, shape (k, 2)
+        Target upper half outline (x, y), x increasing.
+    m : float
+        Elastica parameter of the target's cross-sections.
+
+    Returns
+    -------
+    float
+        mm, both ways (ribbon to section and section to ribbon), dense polylines.
+    """
+    worst = 0.0
+    s_unit = np.linspace(-0.5, 0.5, 201)
+    for curve in curves:
+        yz = np.column_stack([curve[:, 1], np.abs(curve[:, 2])])
+        x = float(curve[int(np.argmax(yz[:, 1])), 0])
+        half = float(np.interp(x, upper[:, 0], upper[:, 1]))
+        section = _section(x, half, m, s_unit)[:, 1:] if half > 0 else np.zeros((1, 2))
+        worst = max(worst, _polyline_distance(yz, section), _polyline_distance(section, yz))
+    return worst
+
+
+def _polyline_distance(points: np.ndarray, line: np.ndarray) -> float:
+    """Largest distance from ``points`` (n, 2) to the polyline ``line`` (k, 2)."""
+    if line.shape[0] == 1:
+        return float(np.max(np.linalg.norm(points - line[0], axis=1)))
+    a, b = line[:-1], line[1:]
+    ab = b - a
+    t = np.einsum("nkd,kd->nk", points[:, None, :] - a[None], ab) / np.maximum(
+        np.einsum("kd,kd->k", ab, ab), 1e-300
+    )
+    foot = a[None] + np.clip(t, 0.0, 1.0)[..., None] * ab[None]
+    return float(np.max(np.min(np.linalg.norm(points[:, None, :] - foot, axis=2), axis=1)))
 
 
 def shape_error(
@@ -103,6 +252,7 @@ def shape_error(
     pred_apex: np.ndarray,
     pred_upper: np.ndarray,
     pred_points: np.ndarray,
+    cross_section: float = float("nan"),
 ) -> ShapeError:
     """Compare a prediction with its target on the same x stations.
 
@@ -120,6 +270,8 @@ def shape_error(
         Predicted upper half of the deformed outline (x, y).
     pred_points : ndarray, shape (s, 3)
         Sampled predicted surface.
+    cross_section : float
+        The cross-sections' deviation (:func:`cross_section_deviation`), mm.
     """
     length = float(np.ptp(target_upper[:, 0]))
     z_t = np.interp(pred_apex[:, 0], target_backbone[:, 0], target_backbone[:, 1])
@@ -130,16 +282,22 @@ def shape_error(
     dy = np.abs(np.interp(target_upper[inside, 0], px, py) - target_upper[inside, 1])
     if dy.size == 0:
         dy = np.array([np.inf])
-    p = pred_points * np.array([1.0, 1.0, 1.0])
+    p = np.array(pred_points, dtype=float)
     p[:, 2] = np.abs(p[:, 2])
-    d_pt = cKDTree(target_points).query(p)[0]
-    d_tp = cKDTree(p).query(target_points)[0]
+    t = np.asarray(target_points, dtype=float)
+    # scipy's early-break search: exact, and far faster than nearest-neighbour
+    # queries of every point (a KD-tree slows down for points far from the other set)
+    d_pt, i_p, _ = directed_hausdorff(p, t, seed=0)
+    d_tp, i_t, _ = directed_hausdorff(t, p, seed=0)
+    at = p[i_p] if d_pt >= d_tp else t[i_t]
     return ShapeError(
+        surface_max=float(max(d_pt, d_tp)),
         backbone_max=float(dz.max()),
         backbone_rms=float(np.sqrt(np.mean(dz**2))),
         boundary_max=float(dy.max()),
         boundary_rms=float(np.sqrt(np.mean(dy**2))),
-        surface_hausdorff=float(max(d_pt.max(), d_tp.max())),
+        cross_section_max=float(cross_section),
         length=length,
         backbone_max_x=float(pred_apex[int(np.argmax(dz)), 0]),
+        surface_max_at=(float(at[0]), float(at[1]), float(at[2])),
     )

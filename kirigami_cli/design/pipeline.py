@@ -168,11 +168,11 @@ class Options:
     verify : bool
         Run the energy-based forward model on the precursor at eps_re.
     tolerance : float
-        Max backbone deviation (% of target length) ``auto`` aims for.
+        Surface distance (% of target length) ``auto`` aims for.
     boundary_samples : int
         Boundary segments per half in the forward model.
     max_error : float
-        Refuse a verified design whose max backbone deviation exceeds this
+        Refuse a verified design whose surface distance exceeds this
         (% of target length).
     verify_model : str
         The model the final check uses: ``energy`` (planar) or ``shell`` (3D; its
@@ -206,16 +206,29 @@ def make_design(target: Target, options: Options | None = None) -> Design:
     return _finish(target, mapping, precursor, check, notes)
 
 
-def _check_error(check, opts: Options, method: str) -> None:
+def _check_error(check, opts: Options, method: str, tried: tuple[str, ...] = ()) -> None:
     """Refuse a design whose own prediction misses the target (e.g. a cone)."""
     if check is None or check.error.score <= opts.max_error:
         return
     err = check.error
+    x, _, z = err.surface_max_at
+    apex_x = check.predicted_apex()[:, 0]
+    if x < apex_x.min() or x > apex_x.max():
+        # no inverse method moves a ribbon past the end's band: suggest none
+        cause = (
+            "beyond the outermost ribbons, where the gripped end of the sheet lies flat "
+            "and the target does not: a wide or tall end cannot be made by a gripped edge"
+        )
+        hint = ""
+    else:
+        cause = "straight ribbons cannot follow this shape closely there"
+        untried = [m for m in ("optimize",) if m != method and m not in tried]
+        hint = f" (try --method {untried[0]})" if untried else ""
     raise DesignError(
-        f"the {method} design does not make the target: its predicted ribbon apexes miss "
-        f"the backbone by up to {err.backbone_max:.3g} mm ({err.score:.1f} % of the "
-        f"length, limit {opts.max_error:g} %) at x = {err.backbone_max_x:.4g} mm; "
-        "straight ribbons cannot follow this shape closely (try --method optimize)"
+        f"the {method} design does not make the target: its predicted surface misses "
+        f"the target's by up to {err.surface_max:.3g} mm ({err.score:.1f} % of the "
+        f"length, limit {opts.max_error:g} %) at x = {x:.4g} mm, z = {z:.3g} mm, "
+        f"{cause}{hint}"
     )
 
 
@@ -321,7 +334,7 @@ def _run_method(target: Target, method: str, opts: Options):
             eta_x=1.0 / (1.0 + result.strain),
         )
         notes.append(
-            f"refined in {result.evaluations} forward solves: max backbone deviation "
+            f"refined in {result.evaluations} forward solves: surface distance "
             + " -> ".join(f"{h:.2f}" for h in result.history)
             + " % of length"
         )
@@ -358,12 +371,18 @@ def _auto(target: Target, opts: Options) -> Design:
             tried.append({"method": method, "refused": str(exc)})
             continue
         score = check.error.score
-        tried.append({"method": method, "backbone_max_percent": score})
+        tried.append(
+            {
+                "method": method,
+                "surface_max_percent": score,
+                "backbone_max_percent": check.error.backbone_score,
+            }
+        )
         if best is None or score < best[0]:
             best = (score, mapping, precursor, check, notes)
         if score <= opts.tolerance:
             reason = (
-                f"auto picked {method}: max backbone deviation {score:.2f} % <= tolerance "
+                f"auto picked {method}: surface distance {score:.2f} % <= tolerance "
                 f"{opts.tolerance:g} %"
                 + ("" if method == "affine" else " (cheaper methods did not meet it)")
             )
@@ -371,7 +390,7 @@ def _auto(target: Target, opts: Options) -> Design:
     if best is None:
         raise DesignError("no inverse method works for this target: " + tried[-1]["refused"])
     score, mapping, precursor, check, notes = best
-    _check_error(check, opts, mapping.method)
+    _check_error(check, opts, mapping.method, tuple(t["method"] for t in tried))
     reason = (
         f"auto picked {mapping.method}: no method met the tolerance {opts.tolerance:g} %; "
         f"this one came closest ({score:.2f} %)"

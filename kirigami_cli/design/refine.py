@@ -10,10 +10,17 @@ curve". We start from the affine precursor and adjust
   stretched sheet keeps the target's grip-to-grip length,
 
 minimising, by scipy's trust-region least squares, the deviation of the
-energy-model prediction's ribbon apexes from the target backbone at fixed
-stations. The slit positions are frozen during the search (relative to the
-grips), so no ribbon appears or vanishes between two evaluations: the residual
-stays continuous in the parameters.
+energy-model prediction from the target at fixed stations: the ribbon apexes
+from the backbone (front view) and the deformed outline from the target's
+(top view), the two parts of the surface error a straight-ribbon sheet can
+trade against each other. The slit positions are frozen during the search
+(relative to the grips), so no ribbon appears or vanishes between two
+evaluations: the residual stays continuous in the parameters.
+
+The search is judged by the headline error, the surface distance
+(:attr:`~kirigami_cli.design.metrics.ShapeError.score`): its result is kept only
+if its surface distance is lower than the start's and its outline error not
+higher; otherwise the start is returned.
 """
 
 from __future__ import annotations
@@ -23,7 +30,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from kirigami_cli.defaults import BOUNDARY_SAMPLES
-from kirigami_cli.design.verify import TargetShape, Verification, verify
+from kirigami_cli.design.verify import TargetShape, Verification, outer_upper, verify
 from kirigami_cli.errors import ConvergenceError, DesignError
 from kirigami_cli.geometry.outline import close_upper_half, upper_half
 from kirigami_cli.geometry.precursor import Precursor
@@ -46,7 +53,7 @@ class Refinement:
     verification : Verification
         Its prediction at eps_re against the target.
     history : tuple of float
-        Max backbone deviation (% of length): the start, then the result.
+        Surface distance (% of length): the start, then the result.
     evaluations : int
         Forward solves spent.
     """
@@ -123,6 +130,7 @@ def refine(
     apex = first.predicted_apex()
     stations = np.linspace(apex[0, 0], apex[-1, 0], 3 * len(apex))
     z_target = np.interp(stations, target.backbone[:, 0], target.backbone[:, 1])
+    y_target = np.interp(stations, target.upper[:, 0], target.upper[:, 1])
     evaluations = [0]
     cache: dict[bytes, tuple[Precursor, float, Verification] | None] = {}
 
@@ -152,11 +160,26 @@ def refine(
         return out
 
     def residual(p: np.ndarray) -> np.ndarray:
+        """Front view (apex heights) then top view (outline half-width), mm."""
         got = candidate(p)
         if got is None:
-            return np.full(stations.size, _FAILED)
-        a = got[2].predicted_apex()
-        return np.interp(stations, a[:, 0], np.abs(a[:, 1])) - z_target
+            return np.full(2 * stations.size, _FAILED)
+        check = got[2]
+        a = check.predicted_apex()
+        upper = outer_upper(check.prediction)
+        upper[:, 0] += check.shift_x
+        order = np.argsort(upper[:, 0], kind="stable")
+        y = np.interp(stations, upper[order, 0], upper[order, 1])
+        return np.concatenate(
+            [np.interp(stations, a[:, 0], np.abs(a[:, 1])) - z_target, y - y_target]
+        )
+
+    def better(check: Verification) -> bool:
+        """Lower surface distance, outline no worse than the start's."""
+        return (
+            check.error.score < first.error.score
+            and check.error.boundary_max <= first.error.boundary_max
+        )
 
     p0 = np.zeros(nodes + 1)
     sol = least_squares(
@@ -171,13 +194,13 @@ def refine(
         ftol=1e-6,
     )
     best = candidate(sol.x)
-    if best is None or best[2].error.score >= first.error.score:
+    if best is None or not better(best[2]):
         return Refinement(start, strain, first, (first.error.score,), evaluations[0])
     pre, eps, check = best
     # Lay the slits afresh at the final shape so the cut file follows the sheet's rules.
     final = build(pre.outline)
     if len(final.slits) == len(pre.slits):
         check_final = predicted(final, eps)
-        if check_final.error.score <= check.error.score:
+        if better(check_final) and check_final.error.score <= check.error.score:
             pre, check = final, check_final
     return Refinement(pre, eps, check, (first.error.score, check.error.score), evaluations[0])

@@ -14,10 +14,17 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from kirigami_cli.defaults import BOUNDARY_SAMPLES
-from kirigami_cli.design.metrics import ShapeError, shape_error, target_surface
+from kirigami_cli.design.metrics import (
+    ShapeError,
+    cross_section_deviation,
+    sample_triangles,
+    shape_error,
+    target_surface_mesh,
+)
 from kirigami_cli.geometry.outline import upper_half
 from kirigami_cli.geometry.precursor import Precursor
 from kirigami_cli.mechanics import forward
+from kirigami_cli.tolerances import SURFACE_SPACING
 
 if TYPE_CHECKING:
     from kirigami_cli.mechanics.shell import ShellPrediction
@@ -129,14 +136,18 @@ def compare(target: TargetShape, pred: forward.Prediction | ShellPrediction) -> 
     apex[:, 0] += shift
     pred_upper = outer_upper(pred)
     pred_upper[:, 0] += shift
-    verts, _ = pred.surface_mesh(samples=17, include_boundary=False)
+    # the whole sheet (ribbons and band) against the whole target surface
+    verts, faces = pred.surface_mesh(samples=33, include_boundary=True)
     verts = verts + np.array([shift, 0.0, 0.0])
+    t_verts, t_faces = target_surface_mesh(target.backbone, target.upper, target.m)
+    curves = pred.ribbon_curves(33) + np.array([shift, 0.0, 0.0])
     err = shape_error(
         target.backbone,
         target.upper,
-        target_surface(target.backbone, target.upper, target.m),
+        sample_triangles(t_verts, t_faces, SURFACE_SPACING),
         apex,
         pred_upper,
-        verts,
+        sample_triangles(verts, faces, SURFACE_SPACING),
+        cross_section=cross_section_deviation(curves, target.upper, target.m),
     )
     return Verification(pred.model, float(pred.strain), err, pred, float(shift))
