@@ -86,7 +86,8 @@ fig1-forces: $(STAMP)
 # Time against error of every model (the 3D model at refinement 2 the reference);
 # writes out/fidelity.{csv,png}: copy them to docs/ on purpose.
 fidelity: $(STAMP)
-	$(BIN)/python bench/fidelity.py --reference 2 --sheets circle,square $(OUT)/fidelity
+	$(BIN)/python bench/fidelity.py --reference 2 --sheets circle,square,biconcave,droplet,vase \
+		$(OUT)/fidelity
 
 validate: $(STAMP) validate-engine
 	$(BIN)/python bench/engine_fixture.py --engine $(OUT)/validation \

@@ -68,7 +68,7 @@ def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("out", type=Path, help="output path without extension")
     ap.add_argument("--reference", type=int, default=2)
-    ap.add_argument("--sheets", default="circle,square,droplet")
+    ap.add_argument("--sheets", default="circle,square,biconcave,droplet,vase")
     ap.add_argument("--chart-only", action="store_true", help="redraw OUT.png from OUT.csv")
     args = ap.parse_args(argv)
     if args.chart_only:

@@ -19,7 +19,6 @@ from kirigami_cli.design import metrics as metrics_module
 from kirigami_cli.design.metrics import (
     ShapeError,
     cross_section_deviation,
-    sample_triangles,
     shape_error,
     target_surface,
     target_surface_mesh,
@@ -196,31 +195,6 @@ def test_the_place_of_the_surface_distance_is_the_farther_point():
     stray = np.vstack([base, [[1.0, 0.0, 4.0]]])
     assert shape_error(line, line, base, line, line, stray).surface_max_at == (1.0, 0.0, 4.0)
     assert shape_error(line, line, stray, line, line, base).surface_max_at == (1.0, 0.0, 4.0)
-
-
-@settings(max_examples=25, deadline=None, derandomize=True)
-@given(seed=st.integers(0, 2**32 - 1), spacing=st.floats(0.05, 2.0))
-def test_triangle_samples_lie_on_the_triangles_and_are_dense(seed, spacing):
-    rng = np.random.default_rng(seed)
-    verts = rng.uniform(-3.0, 3.0, (5, 3))
-    faces = np.array([[0, 1, 2], [1, 3, 2], [2, 3, 4]])
-    pts = sample_triangles(verts, faces, spacing)
-    # every sample is a convex combination of one triangle's corners: its distance
-    # to that triangle's plane is zero and its barycentric weights are in [0, 1]
-    on_some = np.zeros(len(pts), dtype=bool)
-    for f in faces:
-        a, b, c = verts[f]
-        m = np.column_stack([b - a, c - a])
-        w, *_ = np.linalg.lstsq(m, (pts - a).T, rcond=None)
-        back = a + (m @ w).T
-        inside = (w >= -1e-9).all(axis=0) & (w.sum(axis=0) <= 1 + 1e-9)
-        on_some |= inside & (np.linalg.norm(back - pts, axis=1) < 1e-9)
-    assert on_some.all()
-    # dense: any point of a triangle is within one spacing of a sample
-    w = rng.dirichlet([1.0, 1.0, 1.0], size=200)
-    probe = np.einsum("nc,cd->nd", w, verts[faces[1]])
-    gap = np.min(np.linalg.norm(probe[:, None] - pts[None], axis=2), axis=1)
-    assert gap.max() <= spacing
 
 
 def test_cross_section_deviation_of_the_target_itself_is_zero_and_of_a_lifted_copy_is_d():

@@ -114,8 +114,10 @@ def test_report_of_a_precursor_sweep(sweep_run):
         "design_strain",
         "strains",
         "tilt_fallback_ribbons",
+        "contacts",
         "warnings",
     ]
+    assert report["contacts"] == []  # the Fig. 1 circle's ribbons stay apart
     assert report["name"] == "fig1-circle" and report["model"] == "energy"
     assert report["model_known_error_pct"] == KNOWN_ERROR["energy"]
     assert report["material"] == "PET" and report["thickness_mm"] == 0.127

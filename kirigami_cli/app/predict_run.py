@@ -23,6 +23,7 @@ from kirigami_cli.defaults import (
 )
 from kirigami_cli.design.verify import Verification, compare
 from kirigami_cli.errors import InputError
+from kirigami_cli.geometry.contact import Contact, describe_contacts, sheet_contacts
 from kirigami_cli.mechanics import forward
 from kirigami_cli.mechanics.buckling import BucklingSequence, buckling_sequence
 
@@ -47,6 +48,8 @@ class PredictionRun:
         Onset strain of every ribbon, when asked for.
     check : Verification or None
         The last prediction against the target, when the source has one.
+    contacts : tuple of Contact
+        Ribbons of the last prediction that touch or pass through each other.
     """
 
     source: Source
@@ -55,6 +58,7 @@ class PredictionRun:
     buckling: BucklingSequence | None = field(default=None, repr=False)
     check: Verification | None = field(default=None, repr=False)
     auto: bool = False
+    contacts: tuple[Contact, ...] = ()
 
     @property
     def last(self) -> AnyPrediction:
@@ -72,6 +76,12 @@ class PredictionRun:
         out = list(self.source.warnings)
         if self.model == "shell":
             out += _rolled(self.predictions)
+        if self.contacts:
+            out.append(
+                describe_contacts(
+                    list(self.contacts), self.model, self.last.strain, ": check with --model shell"
+                )
+            )
         mat = self.source.material
         worst = max(self.predictions, key=lambda p: p.peak_bending_strain)
         peak = worst.peak_bending_strain
@@ -146,6 +156,7 @@ class PredictionRun:
             }
         if self.check is not None:
             out["shape_error_vs_target"] = self.check.as_dict()
+        out["contacts"] = [c.as_dict() for c in self.contacts]
         if self.model == "shell":
             out["shell"] = cast("ShellPrediction", self.last).report()
         out["warnings"] = list(self.warnings)
@@ -350,4 +361,7 @@ def run_prediction(
     # A target describes the sheet at its design strain only: compare there.
     at_design = src.design_strain is not None and preds[-1].strain == src.design_strain
     check = compare(src.target, preds[-1]) if src.target is not None and at_design else None
-    return PredictionRun(src, chosen, tuple(preds), seq, check, auto=model == "auto")
+    contacts = tuple(sheet_contacts(preds[-1], src.precursor, src.thickness))
+    return PredictionRun(
+        src, chosen, tuple(preds), seq, check, auto=model == "auto", contacts=contacts
+    )

@@ -103,48 +103,6 @@ _PARTS = (
 )
 
 
-def sample_triangles(vertices: np.ndarray, faces: np.ndarray, spacing: float) -> np.ndarray:
-    """Points on a triangle mesh no farther than about ``spacing`` apart.
-
-    Each triangle gets a barycentric grid of ``k`` divisions per edge, ``k``
-    from its longest edge, so a nearest-point distance measured on the samples
-    is within about ``spacing / 2`` of the distance to the surface itself.
-
-    Parameters
-    ----------
-    vertices : ndarray, shape (v, 3)
-    faces : ndarray of int, shape (f, 3)
-    spacing : float
-        mm.
-
-    Returns
-    -------
-    ndarray, shape (p, 3)
-        The vertices, then the new points (shared edges sampled twice).
-    """
-    if spacing <= 0:
-        raise ValueError(f"spacing must be > 0 (got {spacing!r})")
-    faces = np.asarray(faces, dtype=np.int64)
-    if faces.size == 0:
-        return np.asarray(vertices, dtype=float).copy()
-    p = np.asarray(vertices, dtype=float)[faces]  # (f, 3, 3)
-    edge = np.linalg.norm(p - np.roll(p, 1, axis=1), axis=2).max(axis=1)
-    divisions = np.maximum(1, np.ceil(edge / spacing).astype(int))
-    out = [np.asarray(vertices, dtype=float)]
-    for k in np.unique(divisions):
-        if k == 1:
-            continue
-        i, j = np.meshgrid(np.arange(k + 1), np.arange(k + 1), indexing="ij")
-        keep = (i + j <= k) & ~(
-            ((i == 0) & (j == 0)) | ((i == k) & (j == 0)) | ((i == 0) & (j == k))
-        )
-        w = np.column_stack([i[keep], j[keep]]) / k  # weights of corners 1 and 2
-        bary = np.column_stack([1.0 - w.sum(axis=1), w])  # (q, 3)
-        tri = p[divisions == k]
-        out.append(np.einsum("qc,fcd->fqd", bary, tri).reshape(-1, 3))
-    return np.vstack(out)
-
-
 def target_surface_mesh(
     backbone: np.ndarray, upper: np.ndarray, m: float, stations: int = 60, per_ribbon: int = 41
 ) -> tuple[np.ndarray, np.ndarray]:

@@ -23,6 +23,7 @@ from kirigami_cli.defaults import (
 from kirigami_cli.design.inverse import Mapping, affine_mapping, local_mapping
 from kirigami_cli.design.target import PrecursorSpec, Sheet, Target
 from kirigami_cli.errors import ConvergenceError, DesignError, InputError, MethodRefused
+from kirigami_cli.geometry.contact import describe_contacts, sheet_contacts
 from kirigami_cli.geometry.precursor import Precursor, build_precursor, inner_region
 from kirigami_cli.mechanics import elastica
 from kirigami_cli.tolerances import MIN_GRIP_TRAVEL
@@ -405,6 +406,19 @@ def _finish(target, mapping, precursor, check, notes, tried=None, warn=False) ->
     report["notes"] = list(notes)
     if tried is not None:
         report["methods_tried"] = tried
+    contacts = (
+        [] if check is None else sheet_contacts(check.prediction, precursor, target.sheet.thickness)
+    )
+    if contacts:
+        line = describe_contacts(
+            contacts, check.model, check.strain, ": check with --verify-model shell"
+        )
+        if check.model == "shell":
+            # the most trusted model says the ribbons collide: the file would not work
+            raise DesignError(f"the {mapping.method} design cannot be made: {line}")
+        warnings.append(line)
+        report["warnings"] = list(warnings)
+    report["contacts"] = [c.as_dict() for c in contacts]
     if warn:
         warnings.append(notes[-1])
         report["warnings"] = list(warnings)

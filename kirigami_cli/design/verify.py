@@ -17,12 +17,12 @@ from kirigami_cli.defaults import BOUNDARY_SAMPLES
 from kirigami_cli.design.metrics import (
     ShapeError,
     cross_section_deviation,
-    sample_triangles,
     shape_error,
     target_surface_mesh,
 )
 from kirigami_cli.geometry.outline import upper_half
 from kirigami_cli.geometry.precursor import Precursor
+from kirigami_cli.geometry.sampling import sample_triangles
 from kirigami_cli.mechanics import forward
 from kirigami_cli.tolerances import SURFACE_SPACING
 

@@ -343,6 +343,12 @@ class Prediction:
             verts = np.vstack([verts, bv])
         return verts, faces
 
+    def ribbon_mesh(self, samples: int = 33) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """The ribbons' mid-surfaces: ``(vertices (v, 3), faces (f, 3), ribbon of
+        each face (f,))`` (mm), for the contact check."""
+        verts, faces = self.surface_mesh(samples, include_boundary=False)
+        return verts, faces, faces[:, 0] // (2 * samples)
+
     def front_profile(self) -> np.ndarray:
         """Backbone in the X-Z plane: the ribbons' apexes, shape (n, 2) (mm)."""
         mid, _, defl = self._frames()

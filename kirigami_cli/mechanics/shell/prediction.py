@@ -179,6 +179,13 @@ class ShellPrediction:
         index[used] = np.arange(used.size)
         return self.positions[used].copy(), index[faces]
 
+    def ribbon_mesh(self, samples: int = 33) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """The ribbons' triangles: ``(vertices (v, 3), faces (f, 3), ribbon of each
+        face (f,))`` (mm), for the contact check (``samples`` is ignored)."""
+        del samples
+        mine = self.ribbon_of >= 0
+        return self.positions, self.triangles[mine], self.ribbon_of[mine]
+
     def side_profile(self, samples: int = 101) -> np.ndarray:
         """The longest ribbon's (nearest the centre) centre line on the Y-Z plane."""
         centre = 0.5 * (self.outline_rest[:, 0].min() + self.outline_rest[:, 0].max())

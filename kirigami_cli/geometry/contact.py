@@ -1,0 +1,182 @@
+"""Contact between ribbons: where two ribbons of a popped-up sheet touch or cross.
+
+No model here has contact forces, so a prediction can put two ribbons through
+each other (a waisted outline stretched until its middle ribbons tilt past
+their neighbours, or a ribbon snapped sideways). This module finds it after the
+fact, on the ribbons' mid-surfaces as triangle meshes: two ribbons are in
+contact where their mid-surfaces cross (an edge of one pierces a triangle of
+the other) or come closer than a clearance (the sheet's thickness: closer than
+that, the material overlaps). Pure geometry: numpy and scipy only. Units: mm.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.spatial import cKDTree
+
+from kirigami_cli.geometry.sampling import sample_triangles
+
+__all__ = ["Contact", "clearance", "describe_contacts", "ribbon_contacts", "sheet_contacts"]
+
+#: Ribbons this far apart in index are checked against each other: a ribbon
+#: tilted past its neighbour reaches the next one only after crossing it.
+REACH = 2
+
+
+@dataclass(frozen=True)
+class Contact:
+    """Two ribbons that touch or pass through each other.
+
+    Attributes
+    ----------
+    ribbons : tuple of int
+        Their indices (lower first).
+    crossing : bool
+        The mid-surfaces cross (the ribbons pass through each other); otherwise
+        they only come closer than the clearance.
+    gap : float
+        Closest distance found between the two mid-surfaces (mm; 0 where they cross).
+    point : tuple of float
+        Where (mm): the piercing point, or the middle of the closest pair.
+    """
+
+    ribbons: tuple[int, int]
+    crossing: bool
+    gap: float
+    point: tuple[float, float, float]
+
+    def describe(self) -> str:
+        a, b = self.ribbons
+        x, y, z = self.point
+        how = "pass through each other" if self.crossing else f"touch (gap {self.gap:.3g} mm)"
+        return f"ribbons {a} and {b} {how} at ({x:.4g}, {y:.4g}, {z:.4g}) mm"
+
+    def as_dict(self) -> dict:
+        return {
+            "ribbons": list(self.ribbons),
+            "crossing": self.crossing,
+            "gap_mm": self.gap,
+            "point_mm": list(self.point),
+        }
+
+
+def clearance(thickness: float, cut_width: float) -> float:
+    """How close two ribbons' mid-surfaces may come (mm): the sheet's thickness,
+    or half the slit's width where slits are narrower (neighbours start a slit's
+    width apart at its ends, and are not in contact there). Slits drawn as lines
+    (no width) leave nothing to measure a gap against: 0, crossings only."""
+    return min(float(thickness), 0.5 * max(float(cut_width), 0.0))
+
+
+def sheet_contacts(prediction, precursor, thickness: float) -> list[Contact]:
+    """:func:`ribbon_contacts` of a prediction (anything with ``ribbon_mesh()``)
+    of ``precursor``, with the sheet's :func:`clearance`."""
+    vertices, faces, owner = prediction.ribbon_mesh()
+    return ribbon_contacts(vertices, faces, owner, clearance(thickness, precursor.cut_width))
+
+
+def describe_contacts(contacts: list[Contact], model: str, strain: float, check: str = "") -> str:
+    """One line: how many pairs, the first of them, and what to do (``check``: how
+    to check a planar model's finding with the 3D model)."""
+    n = len(contacts)
+    pairs = "1 pair of ribbons" if n == 1 else f"{n} pairs of ribbons"
+    line = (
+        f"in the {model} model at eps = {strain:.4g}, {pairs} touch or pass through "
+        f"each other ({contacts[0].describe()}{'; ...' if n > 1 else ''}): no model here "
+        "has contact, so the sheet cannot take this shape as predicted; fewer, wider "
+        "ribbons avoid it"
+    )
+    if model != "shell":
+        line += f" (the planar models lean ribbons further than the 3D model{check})"
+    return line
+
+
+def ribbon_contacts(
+    vertices: np.ndarray,
+    faces: np.ndarray,
+    owner: np.ndarray,
+    clearance: float,
+    reach: int = REACH,
+) -> list[Contact]:
+    """Every pair of ribbons (up to ``reach`` apart) whose mid-surfaces meet.
+
+    Parameters
+    ----------
+    vertices : ndarray, shape (v, 3)
+    faces : ndarray of int, shape (f, 3)
+        The ribbons' triangles only.
+    owner : ndarray of int, shape (f,)
+        The ribbon each triangle belongs to.
+    clearance : float
+        Mid-surfaces closer than this touch (mm): the sheet's thickness; 0 finds
+        crossings only.
+
+    Returns
+    -------
+    list of Contact
+        Ordered by ribbon pair.
+    """
+    if not clearance >= 0:
+        raise ValueError(f"clearance must be >= 0 (got {clearance!r})")
+    vertices = np.asarray(vertices, dtype=float)
+    faces = np.asarray(faces, dtype=np.int64)
+    owner = np.asarray(owner)
+    ids = np.unique(owner)
+    parts = {int(r): faces[owner == r] for r in ids}
+    if clearance > 0:
+        samples = {r: sample_triangles(vertices, f, 0.5 * clearance) for r, f in parts.items()}
+        trees = {r: cKDTree(p) for r, p in samples.items()}
+    found = []
+    for a in parts:
+        for b in parts:
+            if not 0 < b - a <= reach:
+                continue
+            hit = _crossing(vertices, parts[a], parts[b])
+            if hit is None:
+                hit = _crossing(vertices, parts[b], parts[a])
+            if hit is not None:
+                found.append(Contact((a, b), True, 0.0, _point(hit)))
+                continue
+            if clearance == 0:
+                continue
+            dist, index = trees[b].query(samples[a], distance_upper_bound=clearance)
+            close = np.isfinite(dist)
+            if np.any(close):
+                i = int(np.argmin(np.where(close, dist, np.inf)))
+                mid = 0.5 * (samples[a][i] + samples[b][index[i]])
+                found.append(Contact((a, b), False, float(dist[i]), _point(mid)))
+    return found
+
+
+def _point(p: np.ndarray) -> tuple[float, float, float]:
+    return (float(p[0]), float(p[1]), float(p[2]))
+
+
+def _crossing(vertices, edges_of, triangles):
+    """First point where an edge of the mesh ``edges_of`` pierces a triangle of
+    ``triangles`` (Moller-Trumbore), or None."""
+    e = np.concatenate([edges_of[:, [0, 1]], edges_of[:, [1, 2]], edges_of[:, [2, 0]]])
+    e = np.unique(np.sort(e, axis=1), axis=0)
+    p0, p1 = vertices[e[:, 0]], vertices[e[:, 1]]
+    t0, t1, t2 = (vertices[triangles[:, k]] for k in range(3))
+    d = (p1 - p0)[:, None, :]  # (m, 1, 3)
+    e1, e2 = (t1 - t0)[None], (t2 - t0)[None]  # (1, n, 3)
+    h = np.cross(d, e2)
+    det = np.einsum("mnk,mnk->mn", np.broadcast_to(e1, h.shape), h)
+    scale = np.linalg.norm(e1, axis=2) * np.linalg.norm(e2, axis=2) * np.linalg.norm(d, axis=2)
+    ok = np.abs(det) > 1e-12 * scale  # an edge parallel to the triangle does not pierce it
+    inv = np.where(ok, 1.0 / np.where(ok, det, 1.0), 0.0)
+    s = p0[:, None, :] - t0[None]
+    u = inv * np.einsum("mnk,mnk->mn", s, h)
+    q = np.cross(s, np.broadcast_to(e1, s.shape))
+    v = inv * np.einsum("mnk,mnk->mn", np.broadcast_to(d, q.shape), q)
+    t = inv * np.einsum("mnk,mnk->mn", np.broadcast_to(e2, q.shape), q)
+    # strictly inside both: a shared corner or edge is not a crossing
+    eps = 1e-9
+    hit = ok & (u > eps) & (v > eps) & (u + v < 1 - eps) & (t > eps) & (t < 1 - eps)
+    if not np.any(hit):
+        return None
+    i, j = np.argwhere(hit)[0]
+    return p0[i] + t[i, j] * (p1[i] - p0[i])

@@ -1,0 +1,106 @@
+"""geometry/contact.py: ribbons that touch or pass through each other.
+
+Known answers on strips placed by hand (apart, a hair apart, crossing in an X,
+crossing a ribbon two away), then the check on real predictions: the planar
+energy model's Fig. 1 square at 0.65 puts its outer ribbons through each other,
+the vase at its eps_re does not.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from conftest import DESIGNS
+
+from kirigami_cli.app.predict_run import run_prediction
+from kirigami_cli.geometry.contact import (
+    clearance,
+    describe_contacts,
+    ribbon_contacts,
+    sheet_contacts,
+)
+from kirigami_cli.mechanics.forward import PAPER_SHEET, basic_precursor, predict
+
+
+def strip(x0: float, tilt: float, n: int = 20, width: float = 1.5, length: float = 10.0):
+    """A flat strip along Y centred at x = x0, its width turned by ``tilt`` about Y."""
+    s = np.linspace(0.0, length, n)
+    half = np.array([np.cos(tilt), 0.0, np.sin(tilt)]) * width / 2
+    centre = np.column_stack([np.full(n, x0), s, np.zeros(n)])
+    verts = np.stack([centre - half, centre + half], axis=1).reshape(-1, 3)
+    base = 2 * np.arange(n - 1)
+    faces = np.concatenate(
+        [
+            np.column_stack([base, base + 1, base + 2]),
+            np.column_stack([base + 1, base + 3, base + 2]),
+        ]
+    )
+    return verts, faces
+
+
+def sheet(*strips):
+    verts, faces, owner, offset = [], [], [], 0
+    for k, (v, f) in enumerate(strips):
+        verts.append(v)
+        faces.append(f + offset)
+        owner.append(np.full(len(f), k))
+        offset += len(v)
+    return np.vstack(verts), np.vstack(faces), np.concatenate(owner)
+
+
+def test_strips_a_slit_apart_are_not_in_contact():
+    assert ribbon_contacts(*sheet(strip(0.0, 0.0), strip(1.7, 0.0)), clearance=0.127) == []
+
+
+def test_strips_closer_than_the_clearance_touch_with_the_gap_found():
+    (c,) = ribbon_contacts(*sheet(strip(0.0, 0.0), strip(1.55, 0.0)), clearance=0.127)
+    assert c.ribbons == (0, 1) and not c.crossing
+    assert c.gap == pytest.approx(0.05, abs=1e-9)
+    assert c.point[0] == pytest.approx(0.775, abs=1e-9)
+
+
+def test_strips_crossing_in_an_x_pass_through_each_other_where_they_meet():
+    (c,) = ribbon_contacts(*sheet(strip(0.0, 0.5), strip(1.0, -0.5)), clearance=0.127)
+    assert c.crossing and c.gap == 0.0
+    # the two tilted lines x tan(0.5) and (1 - x) tan(0.5) meet at x = 0.5
+    assert c.point[0] == pytest.approx(0.5, abs=1e-9)
+    assert c.point[2] == pytest.approx(0.5 * np.tan(0.5), abs=1e-9)
+
+
+def test_a_ribbon_leaning_past_its_neighbour_reaches_the_next_one():
+    leaning = strip(0.0, 0.15, width=6.0)  # reaches x = +-2.97 at a shallow angle
+    # the neighbour, thin and upright, stays 0.16 mm below it; the next one, leaning
+    # the other way, meets it at x = 2.9 tan(0.5) / (tan(0.15) + tan(0.5))
+    found = ribbon_contacts(
+        *sheet(leaning, strip(1.7, np.pi / 2, width=0.2), strip(2.9, -0.5)), clearance=0.127
+    )
+    assert [c.ribbons for c in found] == [(0, 2)] and found[0].crossing
+    meet = 2.9 * np.tan(0.5) / (np.tan(0.15) + np.tan(0.5))
+    assert found[0].point[0] == pytest.approx(meet, abs=1e-9)
+
+
+def test_clearance_is_the_thickness_or_half_a_narrow_slit():
+    assert clearance(0.127, 0.3) == 0.127
+    assert clearance(0.127, 0.1) == 0.05
+    assert clearance(0.127, 0.0) == 0.0  # slits drawn as lines: crossings only
+    near = sheet(strip(0.0, 0.0), strip(1.55, 0.0))
+    assert ribbon_contacts(*near, clearance=0.0) == []
+    crossing = sheet(strip(0.0, 0.5), strip(1.0, -0.5))
+    assert [c.crossing for c in ribbon_contacts(*crossing, clearance=0.0)] == [True]
+    with pytest.raises(ValueError, match="clearance must be >= 0"):
+        ribbon_contacts(*near, clearance=-1.0)
+
+
+def test_the_energy_models_square_puts_its_outer_ribbons_through_each_other():
+    precursor = basic_precursor("square")
+    found = sheet_contacts(predict(precursor, 0.65, **PAPER_SHEET), precursor, 0.127)
+    assert any(c.crossing and c.ribbons == (0, 1) for c in found)
+    line = describe_contacts(found, "energy", 0.65, ": check with --model shell")
+    assert line.startswith(f"in the energy model at eps = 0.65, {len(found)} pairs of ribbons")
+    assert line.endswith("3D model: check with --model shell)")
+
+
+def test_the_vase_at_its_design_strain_has_no_contact_and_says_so_in_its_report():
+    run = run_prediction(DESIGNS / "vase.toml", None, boundary_samples=48)
+    assert run.contacts == () and run.report()["contacts"] == []
+    assert not any("pass through" in w for w in run.warnings)
