@@ -63,9 +63,11 @@ golden: $(STAMP)
 	$(BIN)/python tests/test_designs.py --update
 	git diff --stat tests/golden
 
-# Speed against accuracy of the inverse methods (docs/speed-accuracy.png and .csv).
+# Speed against accuracy of the inverse methods: out/speed-accuracy.{png,csv}
+# (the README shows docs/speed-accuracy.*: copy them there on purpose).
 speed-accuracy: $(STAMP)
-	$(BIN)/python bench/speed_accuracy.py docs/speed-accuracy
+	mkdir -p $(OUT)
+	$(BIN)/python bench/speed_accuracy.py $(OUT)/speed-accuracy
 
 # Fig. 3 of the paper: normalised K at the centre against k_bo and eps, and the
 # |dK/K_max| vs |dk_b/k_bo| slope (printed).

@@ -146,8 +146,9 @@ def chart(rows, path: Path, reference: int) -> None:
     ax.set_xscale("log")
     ax.set_yscale("log")
     plain = FuncFormatter(lambda v, _: f"{v:g}")
-    for axis in (ax.xaxis, ax.yaxis):
-        axis.set_major_locator(LogLocator(subs=(1.0, 2.0, 5.0)))
+    # times span six decades (one label each), errors two (1-2-5 labels)
+    for axis, subs in ((ax.xaxis, (1.0,)), (ax.yaxis, (1.0, 2.0, 5.0))):
+        axis.set_major_locator(LogLocator(subs=subs))
         axis.set_major_formatter(plain)
         axis.set_minor_formatter(FuncFormatter(lambda v, _: ""))
     ax.set_xlabel("time of one prediction from flat (s)")

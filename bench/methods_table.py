@@ -3,8 +3,9 @@
 Run:  .venv/bin/python bench/methods_table.py [TARGET.toml ...]   (default: designs/*.toml)
 
 Prints a Markdown table. Shape error: the energy-model prediction of the design's
-own precursor at its own eps_re, max (and RMS) deviation of the ribbon apexes from
-the target backbone. Time: in-process design time of the method, verification
+own precursor at its own eps_re against the target: the surface distance (the
+headline, % of length) and its parts, the backbone, outline and cross-section
+deviations (mm). Time: in-process design time of the method, verification
 included, median of 3 runs, and as a ratio to the affine method's in the same run.
 """
 
@@ -25,8 +26,8 @@ ROOT = Path(__file__).resolve().parent.parent
 def main() -> None:
     paths = [Path(p) for p in sys.argv[1:]] or sorted((ROOT / "designs").glob("*.toml"))
     print(
-        "| target | method | eps_re | backbone max (mm, % of length) | backbone rms (mm) "
-        "| time (s) | time / affine |"
+        "| target | method | eps_re | surface (mm, % of length) | backbone / outline / "
+        "cross-sections (mm) | time (s) | time / affine |"
     )
     print("|---|---|---|---|---|---|---|")
     for path in paths:
@@ -46,8 +47,9 @@ def main() -> None:
             base = base or t
             e = d.verification.error
             print(
-                f"| {path.stem} | {method} | {d.mapping.eps_re:.4f} | {e.backbone_max:.2f} "
-                f"({e.score:.2f} %) | {e.backbone_rms:.2f} | {t:.3f} | {t / base:.1f} |",
+                f"| {path.stem} | {method} | {d.mapping.eps_re:.4f} | {e.surface_max:.2f} "
+                f"({e.score:.2f} %) | {e.backbone_max:.2f} / {e.boundary_max:.2f} / "
+                f"{e.cross_section_max:.2f} | {t:.3f} | {t / base:.1f} |",
                 flush=True,
             )
 

@@ -8,11 +8,12 @@ arc-length sampling, the ribbon width and, for optimize, the forward model's
 boundary resolution. Each design's time is the in-process time of the method
 alone (median of repeats for the fast ones); its shape error is measured the same
 way for every point, by the energy model at 128 boundary segments per half on the
-design's own precursor at its own eps_re: the max deviation of the ribbon apexes
-from the target backbone, in % of the target's length.
+design's own precursor at its own eps_re: the surface distance between the
+predicted sheet and the target surface (both ways), in % of the target's length.
 
-Writes OUT_PREFIX.csv and OUT_PREFIX.png (default docs/speed-accuracy): one panel
-per target, time against error on log axes, the Pareto front marked.
+Writes OUT_PREFIX.csv and OUT_PREFIX.png (default out/speed-accuracy; copy them
+to docs/ on purpose): one panel per target, time against error on log axes, the
+Pareto front marked.
 """
 
 from __future__ import annotations
@@ -76,7 +77,7 @@ def pareto(points: list[tuple[float, float]]) -> list[int]:
 
 
 def main() -> None:
-    prefix = Path(sys.argv[1]) if len(sys.argv) > 1 else ROOT / "docs" / "speed-accuracy"
+    prefix = Path(sys.argv[1]) if len(sys.argv) > 1 else ROOT / "out" / "speed-accuracy"
     rows = []
     for path in TARGETS:
         for label, samples, bsamples in LEVELS:
@@ -149,7 +150,7 @@ def _chart(rows, path: Path) -> None:
             refused = sorted({r["method"] for r in rows if r["target"] == name and r["refused"]})
             title = name + (f"  (refused: {', '.join(refused)})" if refused else "")
             ax.set(xscale="log", yscale="log", title=title, xlabel="design time (s)")
-            ax.set_ylabel("max backbone deviation (% of length)")
+            ax.set_ylabel("surface distance to the target (% of length)")
             ax.grid(True, which="both", alpha=0.3)
         handles = [
             Line2D([], [], marker=mk, color=c, ls="", label=m) for m, (mk, c) in style.items()

@@ -79,13 +79,12 @@ MODELS = ("energy", "kinematic", "shell", "auto")
 MODEL = "energy"
 
 #: Each model's known error: the largest apex-height difference from the 3D
-#: model at refinement 2, % of the sheet's length, over the Fig. 1 circle (0.30)
-#: and square (0.65), measured by ``make fidelity`` (README, "The fidelity
-#: ladder"). The 3D model's own (refinement 1 against 2) is the square's: held at
-#: two points it rolls about its grip axis, a different way on each mesh.
+#: model at refinement 2, % of the sheet's length, over the three Fig. 1 sheets
+#: and the bundled droplet and vase, measured by ``make fidelity`` (README, "The
+#: fidelity ladder"); the 3D model's own is refinement 1 against 2 (the droplet's).
 #: ``--model auto`` takes the cheapest model whose known error is within
 #: ``--tolerance``, and the 3D model when none is.
-KNOWN_ERROR = {"kinematic": 10.5, "energy": 9.8, "shell": 24.2}
+KNOWN_ERROR = {"kinematic": 10.5, "energy": 9.8, "shell": 2.3}
 
 #: Cheapest first.
 LADDER = ("kinematic", "energy", "shell")

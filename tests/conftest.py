@@ -107,3 +107,30 @@ def run_cli(*args, cwd: Path | None = None) -> CliResult:
 def cli():
     """Run ``kirigami ARGS...`` in-process: ``cli(*args, cwd=None) -> CliResult``."""
     return run_cli
+
+
+def bezier_target(length, height, c1, c2, apex_to_chord, ribbon_width=1.5) -> dict:
+    """A target table with one cubic Bezier backbone over [0, length] rising to
+    ``height * length / 2``, its inner control points ``c1``, ``c2`` (0..1) of the
+    way in from the ends: the random targets of the property tests."""
+    h = height * length / 2
+    return {
+        "units": "mm",
+        "name": "random",
+        "backbone": {
+            "segments": [
+                {
+                    "type": "bezier",
+                    "points": [
+                        [0.0, 0.0],
+                        [c1 * length / 2, h],
+                        [length - c2 * length / 2, h],
+                        [length, 0.0],
+                    ],
+                }
+            ]
+        },
+        "geodesic": {"apex_to_chord": apex_to_chord},
+        "sheet": {"ribbon_width": ribbon_width, "cut_width": 0.2, "boundary_width": 1.0},
+        "sampling": {"samples": 201},
+    }

@@ -10,7 +10,7 @@ from dataclasses import replace
 
 import numpy as np
 import pytest
-from conftest import DESIGNS, DOME
+from conftest import DESIGNS, DOME, bezier_target
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
@@ -149,27 +149,7 @@ def _finite(obj):
 )
 def test_random_targets_verify_or_are_refused_clearly(length, height, c1, c2, q, width):
     """Random Bezier backbones: either a finite, verified design or a one-line refusal."""
-    h = height * length / 2
-    data = {
-        "units": "mm",
-        "name": "random",
-        "backbone": {
-            "segments": [
-                {
-                    "type": "bezier",
-                    "points": [
-                        [0.0, 0.0],
-                        [c1 * length / 2, h],
-                        [length - c2 * length / 2, h],
-                        [length, 0.0],
-                    ],
-                }
-            ]
-        },
-        "geodesic": {"apex_to_chord": q},
-        "sheet": {"ribbon_width": width, "cut_width": 0.2, "boundary_width": 1.0},
-        "sampling": {"samples": 201},
-    }
+    data = bezier_target(length, height, c1, c2, q, width)
     try:
         design = make_design(parse_target(data, base=DESIGNS, default_name="random"), FAST)
     except KirigamiError as exc:

@@ -176,7 +176,7 @@ def test_optimize_always_runs_the_forward_model(small_optimize):
     design = make_design(load_target(DROPLET), _opts(method="optimize", verify=False))
     assert design.verification is not None
     assert design.report["verification"] == design.verification.as_dict()
-    assert design.notes[0].startswith("refined in ")
+    assert design.notes[0].startswith(("refined in ", "searched "))
     # it never returns worse than the affine map it starts from
     assert design.verification.error.score <= _score(DROPLET, "affine")
 

@@ -8,7 +8,9 @@ against fresh predictions.
 
 import numpy as np
 import pytest
-from conftest import DESIGNS
+from conftest import DESIGNS, bezier_target
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
 
 from kirigami_cli.design import pipeline
 from kirigami_cli.design import refine as refine_module
@@ -16,13 +18,22 @@ from kirigami_cli.design.inverse import affine_mapping
 from kirigami_cli.design.pipeline import Options, make_design
 from kirigami_cli.design.refine import refine
 from kirigami_cli.design.verify import TargetShape, verify
-from kirigami_cli.errors import DesignError
+from kirigami_cli.errors import DesignError, KirigamiError
 from kirigami_cli.geometry.outline import upper_half
 from kirigami_cli.geometry.precursor import build_precursor
-from kirigami_cli.io.target_file import load_target
+from kirigami_cli.io.target_file import load_target, parse_target
 
 SAMPLES = 32
 BUDGET = {"nodes": 2, "max_evaluations": 8}
+
+
+def _sheet_kwargs(sheet) -> dict:
+    return {
+        "youngs_modulus": sheet.material.youngs_modulus,
+        "poisson": sheet.material.poisson,
+        "thickness": sheet.thickness,
+        "boundary_samples": SAMPLES,
+    }
 
 
 @pytest.fixture(scope="module")
@@ -30,12 +41,7 @@ def setup():
     target = load_target(DESIGNS / "vase.toml")
     mp = affine_mapping(target)
     sheet = target.sheet
-    kwargs = {
-        "youngs_modulus": sheet.material.youngs_modulus,
-        "poisson": sheet.material.poisson,
-        "thickness": sheet.thickness,
-        "boundary_samples": SAMPLES,
-    }
+    kwargs = _sheet_kwargs(sheet)
 
     def build(outline, slit_x=None):
         return build_precursor(
@@ -191,8 +197,51 @@ def test_pipeline_optimize_reports_the_refinement(monkeypatch):
     assert design.mapping.eta_x == pytest.approx(1.0 / (1.0 + got.strain), rel=1e-15)
     np.testing.assert_array_equal(design.precursor.outline, got.precursor.outline)
     assert design.verification is got.verification
-    assert design.notes[0] == (
-        f"refined in {got.evaluations} forward solves: surface distance "
-        + " -> ".join(f"{h:.2f}" for h in got.history)
-        + " % of length"
-    )
+    if len(got.history) > 1:
+        assert design.notes[0] == (
+            f"refined in {got.evaluations} forward solves: surface distance "
+            + " -> ".join(f"{h:.2f}" for h in got.history)
+            + " % of length"
+        )
+    else:  # the vase's worst gap is at its mouth, which the outline does not move
+        assert design.notes[0] == (
+            f"searched {got.evaluations} forward solves and found no sheet closer to the "
+            f"target than the affine start (surface distance {got.history[0]:.2f} % of "
+            "length): kept it"
+        )
+
+
+@settings(
+    max_examples=6,
+    deadline=None,
+    suppress_health_check=[HealthCheck.too_slow],
+    derandomize=True,
+)
+@given(
+    length=st.floats(20.0, 80.0),
+    height=st.floats(0.1, 0.8),
+    c1=st.floats(0.0, 1.0),
+    c2=st.floats(0.0, 1.0),
+)
+def test_optimize_never_returns_a_sheet_farther_from_the_target_than_its_start(
+    length, height, c1, c2
+):
+    """Random Bezier backbones with round cross-sections: the surface distance of
+    the result is never above the affine start's, nor its outline error."""
+    data = bezier_target(length, height, c1, c2, 0.5)
+    try:
+        target = parse_target(data, base=DESIGNS, default_name="random")
+        mp = affine_mapping(target)
+    except KirigamiError:
+        return  # no affine map for this target: nothing to refine from
+    kwargs = _sheet_kwargs(target.sheet)
+    build = pipeline._builder(target, mp.outline)
+    shape = TargetShape(mp.backbone, upper_half(mp.boundary), mp.m)
+    try:
+        start = verify(shape, build(mp.outline), mp.eps_re, **kwargs).error
+    except KirigamiError:
+        return  # the start cannot be laid out or predicted: refine refuses it
+    result = refine(shape, mp.outline, mp.eps_re, build, **BUDGET, **kwargs)
+    assert result.verification.error.score <= start.score
+    assert result.verification.error.boundary_max <= start.boundary_max
+    assert result.history[0] == pytest.approx(start.score, rel=1e-12)

@@ -217,8 +217,9 @@ def _check_error(check, opts: Options, method: str, tried: tuple[str, ...] = ())
     if x < apex_x.min() or x > apex_x.max():
         # no inverse method moves a ribbon past the end's band: suggest none
         cause = (
-            "beyond the outermost ribbons, where the gripped end of the sheet lies flat "
-            "and the target does not: a wide or tall end cannot be made by a gripped edge"
+            "beyond the outermost ribbons, where the sheet is solid and lies flat in the "
+            "grip plane and the target does not (no slit of the minimum length fits "
+            "nearer a round end; a wide end is held flat by the grip)"
         )
         hint = ""
     else:
@@ -334,11 +335,18 @@ def _run_method(target: Target, method: str, opts: Options):
             eps_re=result.strain,
             eta_x=1.0 / (1.0 + result.strain),
         )
-        notes.append(
-            f"refined in {result.evaluations} forward solves: surface distance "
-            + " -> ".join(f"{h:.2f}" for h in result.history)
-            + " % of length"
-        )
+        if len(result.history) > 1:
+            notes.append(
+                f"refined in {result.evaluations} forward solves: surface distance "
+                + " -> ".join(f"{h:.2f}" for h in result.history)
+                + " % of length"
+            )
+        else:
+            notes.append(
+                f"searched {result.evaluations} forward solves and found no sheet closer "
+                f"to the target than the affine start (surface distance "
+                f"{result.history[0]:.2f} % of length): kept it"
+            )
         check = result.verification
         if opts.verify_model != "energy":
             check = verify(

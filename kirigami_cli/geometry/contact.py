@@ -126,8 +126,9 @@ def ribbon_contacts(
     ids = np.unique(owner)
     parts = {int(r): faces[owner == r] for r in ids}
     if clearance > 0:
-        samples = {r: sample_triangles(vertices, f, 0.5 * clearance) for r, f in parts.items()}
-        trees = {r: cKDTree(p) for r, p in samples.items()}
+        corners = {r: cKDTree(vertices[np.unique(f)]) for r, f in parts.items()}
+        p = vertices[faces]
+        longest = float(np.max(np.linalg.norm(p - np.roll(p, 1, axis=1), axis=2)))
     found = []
     for a in parts:
         for b in parts:
@@ -141,13 +142,40 @@ def ribbon_contacts(
                 continue
             if clearance == 0:
                 continue
-            dist, index = trees[b].query(samples[a], distance_upper_bound=clearance)
-            close = np.isfinite(dist)
-            if np.any(close):
-                i = int(np.argmin(np.where(close, dist, np.inf)))
-                mid = 0.5 * (samples[a][i] + samples[b][index[i]])
-                found.append(Contact((a, b), False, float(dist[i]), _point(mid)))
+            touch = _touch(vertices, parts[a], parts[b], corners, (a, b), clearance, longest)
+            if touch is not None:
+                found.append(Contact((a, b), False, touch[0], _point(touch[1])))
     return found
+
+
+def _touch(vertices, faces_a, faces_b, corners, pair, clearance, longest):
+    """(gap, point) where two ribbons come closer than ``clearance``, or None.
+
+    Corners first: triangles farther apart than the clearance plus the longest
+    edge cannot touch, so only the triangles near the other ribbon's corners are
+    sampled densely (at the clearance: a gap is found to within about that) and
+    compared.
+    """
+    a, b = pair
+    reach = clearance + longest
+    near_a = _near(vertices, faces_a, corners[b], reach)
+    if near_a.size == 0:
+        return None
+    near_b = _near(vertices, faces_b, corners[a], reach)
+    pa = sample_triangles(vertices, near_a, clearance)
+    pb = sample_triangles(vertices, near_b, clearance)
+    dist, index = cKDTree(pb).query(pa, distance_upper_bound=clearance)
+    close = np.isfinite(dist)
+    if not np.any(close):
+        return None
+    i = int(np.argmin(np.where(close, dist, np.inf)))
+    return float(dist[i]), 0.5 * (pa[i] + pb[index[i]])
+
+
+def _near(vertices, faces, tree, reach):
+    """The triangles with a corner within ``reach`` of the points in ``tree``."""
+    d, _ = tree.query(vertices[faces.ravel()], distance_upper_bound=reach)
+    return faces[np.isfinite(d).reshape(-1, 3).any(axis=1)]
 
 
 def _point(p: np.ndarray) -> tuple[float, float, float]:
