@@ -8,17 +8,25 @@ the vase at its eps_re does not.
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import numpy as np
 import pytest
 from conftest import DESIGNS
 
 from kirigami_cli.app.predict_run import run_prediction
+from kirigami_cli.design import pipeline
+from kirigami_cli.design import verify as verify_module
+from kirigami_cli.design.pipeline import Options, make_design
+from kirigami_cli.errors import DesignError
 from kirigami_cli.geometry.contact import (
+    Contact,
     clearance,
     describe_contacts,
     ribbon_contacts,
     sheet_contacts,
 )
+from kirigami_cli.io.target_file import load_target
 from kirigami_cli.mechanics.forward import PAPER_SHEET, basic_precursor, predict
 
 
@@ -104,3 +112,21 @@ def test_the_vase_at_its_design_strain_has_no_contact_and_says_so_in_its_report(
     run = run_prediction(DESIGNS / "vase.toml", None, boundary_samples=48)
     assert run.contacts == () and run.report()["contacts"] == []
     assert not any("pass through" in w for w in run.warnings)
+
+
+def test_a_design_whose_3d_check_finds_contact_is_refused_and_a_planar_one_warned(monkeypatch):
+    """The verdict depends on the verifying model: the 3D model's contact refuses the
+    design (the file would not work), a planar model's is a warning."""
+    touching = [Contact((3, 4), True, 0.0, (1.0, 2.0, 3.0))]
+    monkeypatch.setattr(pipeline, "sheet_contacts", lambda *a, **k: touching)
+    target = load_target(DESIGNS / "vase.toml")
+    warned = make_design(target, Options(boundary_samples=32))
+    assert warned.report["contacts"] == [touching[0].as_dict()]
+    assert any("ribbons 3 and 4 pass through each other" in w for w in warned.warnings)
+    # the same finding from the 3D model (its check stood in for by relabelling)
+    original = verify_module.verify
+    monkeypatch.setattr(
+        verify_module, "verify", lambda *a, **k: replace(original(*a, **k), model="shell")
+    )
+    with pytest.raises(DesignError, match=r"^the affine design cannot be made: in the shell"):
+        make_design(target, Options(boundary_samples=32))
