@@ -13,6 +13,8 @@ from dataclasses import replace
 import numpy as np
 import pytest
 from conftest import DESIGNS
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from kirigami_cli.app.predict_run import run_prediction
 from kirigami_cli.design import pipeline
@@ -22,6 +24,7 @@ from kirigami_cli.errors import DesignError
 from kirigami_cli.geometry.contact import (
     Contact,
     clearance,
+    closest_on_triangles,
     describe_contacts,
     ribbon_contacts,
     sheet_contacts,
@@ -130,3 +133,24 @@ def test_a_design_whose_3d_check_finds_contact_is_refused_and_a_planar_one_warne
     )
     with pytest.raises(DesignError, match=r"^the affine design cannot be made: in the shell"):
         make_design(target, Options(boundary_samples=32))
+
+
+@settings(max_examples=40, deadline=None, derandomize=True)
+@given(seed=st.integers(0, 2**32 - 1))
+def test_closest_points_on_triangles_beat_every_point_of_a_dense_sampling(seed):
+    """Against brute force: the exact closest point is never farther than the best of
+    ~1300 points spread over the triangle, and lies on it (barycentric weights >= 0)."""
+    rng = np.random.default_rng(seed)
+    tri = rng.normal(size=(3, 3))
+    p = rng.normal(scale=2.0, size=(1, 3))
+    q = closest_on_triangles(p, tri[0][None], tri[1][None], tri[2][None])[0]
+    w = rng.dirichlet([1.0, 1.0, 1.0], size=1000)
+    i, j = np.meshgrid(np.linspace(0, 1, 51), np.linspace(0, 1, 51))
+    keep = i + j <= 1
+    grid = np.column_stack([1 - i[keep] - j[keep], i[keep], j[keep]])
+    samples = np.vstack([w, grid]) @ tri
+    assert np.linalg.norm(p[0] - q) <= np.min(np.linalg.norm(samples - p[0], axis=1)) + 1e-12
+    m = np.column_stack([tri[1] - tri[0], tri[2] - tri[0]])
+    coef, *_ = np.linalg.lstsq(m, q - tri[0], rcond=None)
+    assert np.allclose(m @ coef + tri[0], q, atol=1e-9)
+    assert coef.min() >= -1e-9 and coef.sum() <= 1 + 1e-9

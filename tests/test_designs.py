@@ -96,6 +96,17 @@ def test_report_matches_its_golden_file(built, name):
     for key in ("eps_re", "eta_x", "eta_y", "m", "peak_bending_strain", "total_cut_length_mm"):
         assert report[key] == pytest.approx(golden[key], rel=1e-8), key
     np.testing.assert_allclose(report["ribbon_lengths_mm"], golden["ribbon_lengths_mm"], rtol=1e-8)
+    # the contact check: the same pairs, the same kind, the same gaps and places
+    got, want = report["contacts"], golden["contacts"]
+    assert [(c["ribbons"], c["crossing"]) for c in got] == [
+        (c["ribbons"], c["crossing"]) for c in want
+    ]
+    for c, w in zip(got, want, strict=True):
+        assert c["gap_mm"] == pytest.approx(w["gap_mm"], abs=1e-9)
+        assert c["point_mm"] == pytest.approx(w["point_mm"], abs=1e-6)
+    assert report["verification"]["surface_max_mm"] == pytest.approx(
+        golden["verification"]["surface_max_mm"], rel=1e-8
+    )
 
 
 def test_bundled_eps_re_are_close_to_the_papers():

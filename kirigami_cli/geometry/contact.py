@@ -16,13 +16,21 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.spatial import cKDTree
 
-from kirigami_cli.geometry.sampling import sample_triangles
-
-__all__ = ["Contact", "clearance", "describe_contacts", "ribbon_contacts", "sheet_contacts"]
+__all__ = [
+    "Contact",
+    "clearance",
+    "closest_on_triangles",
+    "describe_contacts",
+    "ribbon_contacts",
+    "sheet_contacts",
+]
 
 #: Ribbons this far apart in index are checked against each other: a ribbon
 #: tilted past its neighbour reaches the next one only after crossing it.
 REACH = 2
+
+#: Triangles (nearest by centre) each point is measured against exactly.
+_CANDIDATES = 8
 
 
 @dataclass(frozen=True)
@@ -125,51 +133,117 @@ def ribbon_contacts(
     owner = np.asarray(owner)
     ids = np.unique(owner)
     parts = {int(r): faces[owner == r] for r in ids}
-    if clearance > 0:
-        corners = {r: cKDTree(vertices[np.unique(f)]) for r, f in parts.items()}
-        p = vertices[faces]
-        longest = float(np.max(np.linalg.norm(p - np.roll(p, 1, axis=1), axis=2)))
+    corners = {r: cKDTree(vertices[np.unique(f)]) for r, f in parts.items()}
+    p = vertices[faces]
+    # triangles farther apart than this cannot cross or touch
+    reach_mm = clearance + float(np.max(np.linalg.norm(p - np.roll(p, 1, axis=1), axis=2)))
     found = []
     for a in parts:
         for b in parts:
             if not 0 < b - a <= reach:
                 continue
-            hit = _crossing(vertices, parts[a], parts[b])
+            near_a = _near(vertices, parts[a], corners[b], reach_mm)
+            if near_a.size == 0:
+                continue
+            near_b = _near(vertices, parts[b], corners[a], reach_mm)
+            hit = _crossing(vertices, near_a, near_b)
             if hit is None:
-                hit = _crossing(vertices, parts[b], parts[a])
+                hit = _crossing(vertices, near_b, near_a)
             if hit is not None:
                 found.append(Contact((a, b), True, 0.0, _point(hit)))
                 continue
             if clearance == 0:
                 continue
-            touch = _touch(vertices, parts[a], parts[b], corners, (a, b), clearance, longest)
+            touch = _touch(vertices, near_a, near_b, clearance)
             if touch is not None:
                 found.append(Contact((a, b), False, touch[0], _point(touch[1])))
     return found
 
 
-def _touch(vertices, faces_a, faces_b, corners, pair, clearance, longest):
-    """(gap, point) where two ribbons come closer than ``clearance``, or None.
+def _touch(vertices, near_a, near_b, clearance):
+    """(gap, point) where two ribbons' nearby triangles come closer than
+    ``clearance``, or None.
 
-    Corners first: triangles farther apart than the clearance plus the longest
-    edge cannot touch, so only the triangles near the other ribbon's corners are
-    sampled densely (at the clearance: a gap is found to within about that) and
-    compared.
+    The closest pair of two triangles that do not cross is a corner or an edge
+    point of one against the other's face: points along each one's edges (the
+    clearance apart) are measured exactly against the other's triangles, so the
+    gap is found to within a small fraction of the clearance.
     """
-    a, b = pair
-    reach = clearance + longest
-    near_a = _near(vertices, faces_a, corners[b], reach)
-    if near_a.size == 0:
+    best = None
+    for ours, theirs in ((near_a, near_b), (near_b, near_a)):
+        got = _closest(vertices, _edge_points(vertices, ours, clearance), theirs, clearance)
+        if got is not None and (best is None or got[0] < best[0]):
+            best = got
+    return best
+
+
+def _edge_points(vertices, faces, spacing):
+    """Points along the triangles' edges, no more than ``spacing`` apart, (p, 3)."""
+    e = np.concatenate([faces[:, [0, 1]], faces[:, [1, 2]], faces[:, [2, 0]]])
+    e = np.unique(np.sort(e, axis=1), axis=0)
+    p0, p1 = vertices[e[:, 0]], vertices[e[:, 1]]
+    n = int(np.max(np.ceil(np.linalg.norm(p1 - p0, axis=1) / spacing))) + 1
+    t = np.linspace(0.0, 1.0, n)
+    return (p0[:, None, :] + t[None, :, None] * (p1 - p0)[:, None, :]).reshape(-1, 3)
+
+
+def _closest(vertices, points, faces, clearance):
+    """(distance, midpoint) of the closest point-triangle pair within ``clearance``."""
+    tri = vertices[faces]  # (f, 3, 3)
+    centre = tri.mean(axis=1)
+    radius = float(np.max(np.linalg.norm(tri - centre[:, None, :], axis=2)))
+    # the nearest few triangles by centre: the closest one is among them
+    k = min(_CANDIDATES, len(faces))
+    dist, idx = cKDTree(centre).query(points, k=k, distance_upper_bound=clearance + radius)
+    dist, idx = dist.reshape(len(points), k), idx.reshape(len(points), k)
+    near = np.isfinite(dist)
+    if not np.any(near):
         return None
-    near_b = _near(vertices, faces_b, corners[a], reach)
-    pa = sample_triangles(vertices, near_a, clearance)
-    pb = sample_triangles(vertices, near_b, clearance)
-    dist, index = cKDTree(pb).query(pa, distance_upper_bound=clearance)
-    close = np.isfinite(dist)
-    if not np.any(close):
+    which = np.nonzero(near)[0]
+    cand = idx[near]
+    p = points[which]
+    q = closest_on_triangles(p, tri[cand, 0], tri[cand, 1], tri[cand, 2])
+    d = np.linalg.norm(p - q, axis=1)
+    i = int(np.argmin(d))
+    if d[i] >= clearance:
         return None
-    i = int(np.argmin(np.where(close, dist, np.inf)))
-    return float(dist[i]), 0.5 * (pa[i] + pb[index[i]])
+    return float(d[i]), 0.5 * (p[i] + q[i])
+
+
+def closest_on_triangles(p, a, b, c):
+    """Closest points on the triangles ``(a, b, c)`` to the points ``p``, all (n, 3).
+
+    Voronoi regions of the corners, edges and face in turn (Ericson, Real-Time
+    Collision Detection, 5.1.5).
+    """
+    dot = lambda u, v: np.einsum("nk,nk->n", u, v)  # noqa: E731
+    ab, ac, ap = b - a, c - a, p - a
+    d1, d2 = dot(ab, ap), dot(ac, ap)
+    bp, cp = p - b, p - c
+    d3, d4 = dot(ab, bp), dot(ac, bp)
+    d5, d6 = dot(ab, cp), dot(ac, cp)
+    vc, vb, va = d1 * d4 - d3 * d2, d5 * d2 - d1 * d6, d3 * d6 - d5 * d4
+    out = np.empty_like(p)
+    done = np.zeros(len(p), dtype=bool)
+
+    def take(mask, value):
+        nonlocal done
+        mask = mask & ~done
+        out[mask] = value[mask]
+        done |= mask
+
+    with np.errstate(divide="ignore", invalid="ignore"):
+        take((d1 <= 0) & (d2 <= 0), a)
+        take((d3 >= 0) & (d4 <= d3), b)
+        take((vc <= 0) & (d1 >= 0) & (d3 <= 0), a + (d1 / (d1 - d3))[:, None] * ab)
+        take((d6 >= 0) & (d5 <= d6), c)
+        take((vb <= 0) & (d2 >= 0) & (d6 <= 0), a + (d2 / (d2 - d6))[:, None] * ac)
+        edge = (d4 - d3) / ((d4 - d3) + (d5 - d6))
+        take((va <= 0) & (d4 - d3 >= 0) & (d5 - d6 >= 0), b + edge[:, None] * (c - b))
+        total = va + vb + vc
+        face = a + (vb / total)[:, None] * ab + (vc / total)[:, None] * ac
+        take(np.ones(len(p), dtype=bool), face)
+    return out
 
 
 def _near(vertices, faces, tree, reach):
