@@ -21,12 +21,12 @@ from kirigami_cli.defaults import (
     VERIFY_MODEL,
 )
 from kirigami_cli.design.inverse import Mapping, affine_mapping, local_mapping
+from kirigami_cli.design.refusals import refuse_if_missed, refuse_too_little_strain
 from kirigami_cli.design.target import PrecursorSpec, Sheet, Target
 from kirigami_cli.errors import ConvergenceError, DesignError, InputError, MethodRefused
 from kirigami_cli.geometry.contact import describe_contacts, sheet_contacts
 from kirigami_cli.geometry.precursor import Precursor, build_precursor, inner_region
 from kirigami_cli.mechanics import elastica
-from kirigami_cli.tolerances import MIN_GRIP_TRAVEL
 
 if TYPE_CHECKING:
     from kirigami_cli.design.verify import Verification
@@ -203,47 +203,8 @@ def make_design(target: Target, options: Options | None = None) -> Design:
     if opts.method == "auto":
         return _auto(target, opts)
     mapping, precursor, check, notes = _run_method(target, opts.method, opts)
-    _check_error(check, opts, mapping.method)
+    refuse_if_missed(check, opts.max_error, mapping.method)
     return _finish(target, mapping, precursor, check, notes)
-
-
-def _check_error(check, opts: Options, method: str, tried: tuple[str, ...] = ()) -> None:
-    """Refuse a design whose own prediction misses the target (e.g. a cone)."""
-    if check is None or check.error.score <= opts.max_error:
-        return
-    err = check.error
-    x, _, z = err.surface_max_at
-    apex_x = check.predicted_apex()[:, 0]
-    if x < apex_x.min() or x > apex_x.max():
-        # no inverse method moves a ribbon past the end's band: suggest none
-        cause = (
-            "beyond the outermost ribbons, where the sheet is solid and lies flat in the "
-            "grip plane and the target does not (no slit of the minimum length fits "
-            "nearer a round end; a wide end is held flat by the grip)"
-        )
-        hint = ""
-    else:
-        cause = "straight ribbons cannot follow this shape closely there"
-        untried = [m for m in ("optimize",) if m != method and m not in tried]
-        hint = f" (try --method {untried[0]})" if untried else ""
-    raise DesignError(
-        f"the {method} design does not make the target: its predicted surface misses "
-        f"the target's by up to {err.surface_max:.3g} mm ({err.score:.1f} % of the "
-        f"length, limit {opts.max_error:g} %) at x = {x:.4g} mm, z = {z:.3g} mm, "
-        f"{cause}{hint}"
-    )
-
-
-def _check_strain(mapping: Mapping) -> None:
-    """Refuse a strain too small to apply: the target is nearly flat."""
-    span = float(np.ptp(mapping.outline[:, 0]))
-    travel = mapping.eps_re * span
-    if travel < MIN_GRIP_TRAVEL:
-        raise DesignError(
-            f"the required strain eps_re = {mapping.eps_re:.3g} moves the grips only "
-            f"{travel:.3g} mm (minimum {MIN_GRIP_TRAVEL:g} mm): the target is too flat to "
-            "pop up under control; raise its apex or cross-section height"
-        )
 
 
 def _builder(target: Target, outline_for_width: np.ndarray):
@@ -304,7 +265,7 @@ def _run_method(target: Target, method: str, opts: Options):
     """
     try:
         mapping = local_mapping(target) if method == "local" else affine_mapping(target)
-        _check_strain(mapping)
+        refuse_too_little_strain(mapping)
     except DesignError as exc:
         raise MethodRefused(exc.message, exc.field) from exc
     build = _builder(target, mapping.outline)
@@ -399,7 +360,7 @@ def _auto(target: Target, opts: Options) -> Design:
     if best is None:
         raise DesignError("no inverse method works for this target: " + tried[-1]["refused"])
     score, mapping, precursor, check, notes = best
-    _check_error(check, opts, mapping.method, tuple(t["method"] for t in tried))
+    refuse_if_missed(check, opts.max_error, mapping.method, tuple(t["method"] for t in tried))
     reason = (
         f"auto picked {mapping.method}: no method met the tolerance {opts.tolerance:g} %; "
         f"this one came closest ({score:.2f} %)"

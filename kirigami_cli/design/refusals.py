@@ -1,0 +1,57 @@
+"""Refusals of a design that exists but would not work: one line naming the cause.
+
+Each raises :class:`~kirigami_cli.errors.DesignError` (the user's target cannot
+be made as asked), never a plain ValueError.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from kirigami_cli.errors import DesignError
+from kirigami_cli.tolerances import MIN_GRIP_TRAVEL
+
+__all__ = ["refuse_if_missed", "refuse_too_little_strain"]
+
+
+def refuse_if_missed(check, max_error: float, method: str, tried: tuple[str, ...] = ()) -> None:
+    """Refuse a design whose own prediction misses the target by more than
+    ``max_error`` (% of length), naming the place and the cause.
+
+    ``tried`` are the methods already run (no refusal suggests one of them).
+    """
+    if check is None or check.error.score <= max_error:
+        return
+    err = check.error
+    x, _, z = err.surface_max_at
+    apex_x = check.predicted_apex()[:, 0]
+    if x < apex_x.min() or x > apex_x.max():
+        # no inverse method moves a ribbon past the end's band: suggest none
+        cause = (
+            "beyond the outermost ribbons, where the sheet is solid and lies flat in the "
+            "grip plane and the target does not (no slit of the minimum length fits "
+            "nearer a round end; a wide end is held flat by the grip)"
+        )
+        hint = ""
+    else:
+        cause = "straight ribbons cannot follow this shape closely there"
+        untried = [m for m in ("optimize",) if m != method and m not in tried]
+        hint = f" (try --method {untried[0]})" if untried else ""
+    raise DesignError(
+        f"the {method} design does not make the target: its predicted surface misses "
+        f"the target's by up to {err.surface_max:.3g} mm ({err.score:.1f} % of the "
+        f"length, limit {max_error:g} %) at x = {x:.4g} mm, z = {z:.3g} mm, "
+        f"{cause}{hint}"
+    )
+
+
+def refuse_too_little_strain(mapping) -> None:
+    """Refuse a strain too small to apply: the target is nearly flat."""
+    span = float(np.ptp(mapping.outline[:, 0]))
+    travel = mapping.eps_re * span
+    if travel < MIN_GRIP_TRAVEL:
+        raise DesignError(
+            f"the required strain eps_re = {mapping.eps_re:.3g} moves the grips only "
+            f"{travel:.3g} mm (minimum {MIN_GRIP_TRAVEL:g} mm): the target is too flat to "
+            "pop up under control; raise its apex or cross-section height"
+        )
