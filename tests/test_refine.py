@@ -94,32 +94,47 @@ def test_result_is_never_worse_than_its_start_and_history_says_so(setup, run):
     assert len(result.history) == 2 and result.history[1] < result.history[0]
 
 
-def test_evaluations_count_the_candidates_it_solved(run):
+def test_evaluations_count_the_start_the_grid_slides_and_the_candidates(run):
     result, builds, verifies = run
-    candidates = [b for b in builds if b[1] is not None]  # laid with frozen slit positions
-    assert result.evaluations == len(candidates)
-    assert 0 < result.evaluations <= BUDGET["max_evaluations"]
-    # forward solves: the start, one per candidate, and at most one re-check of the
-    # result with its slits laid afresh
-    assert len(builds) - len(candidates) in (1, 2)
-    assert result.evaluations + 1 <= len(verifies) <= result.evaluations + 2
+    laid = [b for b in builds if b[1] is not None]  # laid at given slit positions
+    slides = laid[: refine_module.GRID_OFFSETS - 1]
+    candidates = laid[refine_module.GRID_OFFSETS - 1 :]
+    assert result.evaluations == 1 + len(laid)
+    assert 0 < len(candidates) <= BUDGET["max_evaluations"]
+    # forward solves: the start, one per slide and candidate, and at most one
+    # re-check of the result with its slits laid afresh
+    assert len(builds) - len(laid) in (1, 2)
+    assert result.evaluations <= len(verifies) <= result.evaluations + 1
     # no candidate is solved twice
     keys = {(c[0].tobytes(), c[1].tobytes()) for c in candidates}
     assert len(keys) == len(candidates)
+    assert len(slides) == refine_module.GRID_OFFSETS - 1
 
 
-def test_slits_stay_frozen_relative_to_the_grips_during_the_search(setup, run):
+def test_the_grid_slides_whole_then_stays_frozen_relative_to_the_grips(setup, run):
     _, mp, _, _ = setup
     _, builds, _ = run
     start = next(b for b in builds if b[1] is None)[2]
+    grid = np.array([s.x for s in start.slits])
+    laid = [b for b in builds if b[1] is not None]
+    slides = laid[: refine_module.GRID_OFFSETS - 1]
+    offsets = [float(np.mean(slit_x - grid)) for _, slit_x, _ in slides]
+    for (_, slit_x, _), offset in zip(slides, offsets, strict=True):
+        np.testing.assert_allclose(slit_x - grid, offset, rtol=0, atol=1e-12)
+    assert max(abs(o) for o in offsets) == pytest.approx(0.5 * start.pitch, rel=1e-12)
+    # the outline search keeps one set of positions relative to the grips
     x0, x1 = mp.outline[:, 0].min(), mp.outline[:, 0].max()
-    frac = (np.array([s.x for s in start.slits]) - x0) / (x1 - x0)
-    for outline, slit_x, pre in builds:
-        if slit_x is None:
-            continue
+    fracs = []
+    for outline, slit_x, pre in laid[refine_module.GRID_OFFSETS - 1 :]:
         lo, hi = outline[:, 0].min(), outline[:, 0].max()
-        np.testing.assert_allclose((slit_x - lo) / (hi - lo), frac, rtol=0, atol=1e-12)
+        fracs.append((slit_x - lo) / (hi - lo))
         assert len(pre.slits) == len(start.slits)
+    for frac in fracs:
+        np.testing.assert_allclose(frac, fracs[0], rtol=0, atol=1e-12)
+    chosen = fracs[0] * (x1 - x0) + x0 - grid
+    assert np.ptp(chosen) < 1e-9 and (
+        abs(chosen[0]) < 1e-9 or min(abs(chosen[0] - o) for o in offsets) < 1e-9
+    )
 
 
 def test_every_candidate_keeps_the_targets_grip_to_grip_length(setup, run):
@@ -166,7 +181,7 @@ def test_a_search_whose_every_candidate_fails_returns_the_start(setup):
     assert result.strain == mp.eps_re
     np.testing.assert_array_equal(result.precursor.outline, build(mp.outline).outline)
     assert result.history == (pytest.approx(_start_score(setup), rel=1e-12),)
-    assert result.evaluations == len(calls) >= 1
+    assert result.evaluations == 1 + len(calls) >= 2  # the start, then every failed trial
 
 
 def test_an_unpredictable_start_is_a_design_error(setup):

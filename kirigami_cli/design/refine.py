@@ -1,7 +1,11 @@
 """The ``optimize`` inverse method: reshape the precursor until its prediction matches.
 
 The paper notes that high accuracy "will need local optimization of the boundary
-curve". We start from the affine precursor and adjust
+curve". We start from the affine precursor, first slide its slit grid along X
+(``GRID_OFFSETS`` offsets over one pitch; the grid is centred on the sheet, which
+on a sheet with one round and one pointed end leaves the round end solid for up
+to a pitch more than it needs) to the offset of lowest surface distance, then
+adjust
 
 * its half-width profile, ``Y(x) = Y_0(x) exp(sum_k a_k phi_k(x))`` with piecewise
   linear hat functions ``phi_k`` on ``nodes`` stations along X (the exponential
@@ -38,6 +42,9 @@ from kirigami_cli.geometry.precursor import Precursor
 #: Residual of a parameter set the forward model cannot solve (mm): large, finite,
 #: so the trust region shrinks away from it.
 _FAILED = 1e3
+
+#: Offsets of the slit grid tried, evenly over one pitch (the centred one included).
+GRID_OFFSETS = 9
 
 
 @dataclass(frozen=True)
@@ -99,7 +106,8 @@ def refine(
     nodes : int
         Stations of the half-width correction.
     max_evaluations : int
-        Forward solves the search may spend.
+        Forward solves the outline search may spend (the grid's slide spends
+        ``GRID_OFFSETS - 1`` more, the start one).
 
     Raises
     ------
@@ -124,14 +132,35 @@ def refine(
     upper0 = upper_half(outline)
     x0, x1 = float(upper0[0, 0]), float(upper0[-1, 0])
     start = build(outline)
-    slit_frac = (np.array([s.x for s in start.slits]) - x0) / (x1 - x0)
-    basis = _hats(upper0[:, 0], np.linspace(x0, x1, nodes))
     first = predicted(start, strain)
+    evaluations = [1]
+    # The slit grid is centred on the sheet; on a sheet whose two ends differ (a
+    # round end and a point) that leaves the round end solid for up to a pitch
+    # more than needed. Slide the grid along X for the lowest surface distance.
+    grid = np.array([s.x for s in start.slits])
+    slid, slid_check = start, first
+    for offset in np.linspace(-0.5, 0.5, GRID_OFFSETS) * start.pitch:
+        if offset == 0.0:
+            continue
+        evaluations[0] += 1
+        try:
+            trial = build(outline, slit_x=grid + offset)
+        except DesignError:
+            continue  # the slits cannot be laid at this offset
+        if len(trial.slits) != len(grid):
+            continue  # a slit left the sheet: not the same layout slid
+        try:
+            check = predicted(trial, strain)
+        except ConvergenceError:
+            continue  # scored as a poor trial, as in the search below
+        if check.error.score < slid_check.error.score:
+            slid, slid_check = trial, check
+    slit_frac = (np.array([s.x for s in slid.slits]) - x0) / (x1 - x0)
+    basis = _hats(upper0[:, 0], np.linspace(x0, x1, nodes))
     apex = first.predicted_apex()
     stations = np.linspace(apex[0, 0], apex[-1, 0], 3 * len(apex))
     z_target = np.interp(stations, target.backbone[:, 0], target.backbone[:, 1])
     y_target = np.interp(stations, target.upper[:, 0], target.upper[:, 1])
-    evaluations = [0]
     cache: dict[bytes, tuple[Precursor, float, Verification] | None] = {}
 
     def candidate(p: np.ndarray):
@@ -194,7 +223,9 @@ def refine(
         ftol=1e-6,
     )
     best = candidate(sol.x)
-    if best is None or not better(best[2]):
+    if best is None or not better(best[2]) or best[2].error.score > slid_check.error.score:
+        best = (slid, strain, slid_check)
+    if not better(best[2]):
         return Refinement(start, strain, first, (first.error.score,), evaluations[0])
     pre, eps, check = best
     # Lay the slits afresh at the final shape so the cut file follows the sheet's rules.
