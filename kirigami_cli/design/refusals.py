@@ -29,8 +29,8 @@ def refuse_if_missed(check, max_error: float, method: str, tried: tuple[str, ...
         # no inverse method moves a ribbon past the end's band: suggest none
         cause = (
             "beyond the outermost ribbons, where the sheet is solid and lies flat in the "
-            "grip plane and the target does not (no slit of the minimum length fits "
-            "nearer a round end; a wide end is held flat by the grip)"
+            "grip plane and the target does not (the slits stop a ribbon width inside "
+            "the boundary band; a wide end is held flat by the grip)"
         )
         hint = ""
     else:
