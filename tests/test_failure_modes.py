@@ -76,13 +76,18 @@ def test_standing_cone_cross_section_is_not_an_elastica(write_target):
 
 
 def test_prediction_far_from_target_is_refused_with_its_place_and_cause():
-    # the droplet's worst gap is at its round tip, beyond the last ribbon: no inverse
-    # method changes that, so none is suggested
+    # the droplet's worst gap is at its round tip, beyond the last ribbon: optimize,
+    # which slides the slits, is suggested until it has been tried
     with pytest.raises(DesignError) as refused:
         make_design(load_target(DESIGNS / "droplet.toml"), Options(max_error=1.0))
     message = refused.value.message
     assert re.search(r"misses the target's by up to .* at x = 10\.\d+ mm, z = \d", message)
-    assert "beyond the outermost ribbons" in message and "--method" not in message
+    assert "beyond the outermost ribbons" in message
+    assert message.endswith("(try --method optimize, which slides the slits)")
+    with pytest.raises(DesignError) as again:
+        make_design(load_target(DESIGNS / "droplet.toml"), Options(max_error=1.0, method="auto"))
+    assert "beyond the outermost ribbons" in again.value.message
+    assert "--method" not in again.value.message  # auto tried optimize
 
 
 def test_a_refusal_suggests_optimize_only_where_it_was_not_tried(write_target):

@@ -25,17 +25,17 @@ def refuse_if_missed(check, max_error: float, method: str, tried: tuple[str, ...
     err = check.error
     x, _, z = err.surface_max_at
     apex_x = check.predicted_apex()[:, 0]
+    untried = [m for m in ("optimize",) if m != method and m not in tried]
     if x < apex_x.min() or x > apex_x.max():
-        # no inverse method moves a ribbon past the end's band: suggest none
         cause = (
             "beyond the outermost ribbons, where the sheet is solid and lies flat in the "
             "grip plane and the target does not (the slits stop a ribbon width inside "
             "the boundary band; a wide end is held flat by the grip)"
         )
-        hint = ""
+        # optimize slides the slits towards a round end; nothing else moves them
+        hint = f" (try --method {untried[0]}, which slides the slits)" if untried else ""
     else:
         cause = "straight ribbons cannot follow this shape closely there"
-        untried = [m for m in ("optimize",) if m != method and m not in tried]
         hint = f" (try --method {untried[0]})" if untried else ""
     raise DesignError(
         f"the {method} design does not make the target: its predicted surface misses "
