@@ -134,6 +134,22 @@ def refine(
     start = build(outline)
     first = predicted(start, strain)
     evaluations = [1]
+
+    def attempt(ring: np.ndarray, slit_x: np.ndarray, eps: float):
+        """``(precursor, eps, verification)`` of one trial, or None where the slits
+        cannot be laid or the forward model does not converge (a poor trial)."""
+        evaluations[0] += 1
+        try:
+            pre = build(ring, slit_x=slit_x)
+        except DesignError:
+            return None
+        if len(pre.slits) != len(slit_x):
+            return None  # a slit left the sheet: not the same layout
+        try:
+            return pre, eps, predicted(pre, eps)
+        except ConvergenceError:
+            return None
+
     # The slit grid is centred on the sheet; on a sheet whose two ends differ (a
     # round end and a point) that leaves the round end solid for up to a pitch
     # more than needed. Slide the grid along X for the lowest surface distance.
@@ -142,19 +158,9 @@ def refine(
     for offset in np.linspace(-0.5, 0.5, GRID_OFFSETS) * start.pitch:
         if offset == 0.0:
             continue
-        evaluations[0] += 1
-        try:
-            trial = build(outline, slit_x=grid + offset)
-        except DesignError:
-            continue  # the slits cannot be laid at this offset
-        if len(trial.slits) != len(grid):
-            continue  # a slit left the sheet: not the same layout slid
-        try:
-            check = predicted(trial, strain)
-        except ConvergenceError:
-            continue  # scored as a poor trial, as in the search below
-        if check.error.score < slid_check.error.score:
-            slid, slid_check = trial, check
+        got = attempt(outline, grid + offset, strain)
+        if got is not None and got[2].error.score < slid_check.error.score:
+            slid, _, slid_check = got
     slit_frac = (np.array([s.x for s in slid.slits]) - x0) / (x1 - x0)
     basis = _hats(upper0[:, 0], np.linspace(x0, x1, nodes))
     apex = first.predicted_apex()
@@ -174,19 +180,8 @@ def refine(
         ys = upper0[:, 1] * np.exp(basis @ p[:-1])
         ring = close_upper_half(np.column_stack([xs, ys]))
         lo, hi = centre + (x0 - centre) * stretch, centre + (x1 - centre) * stretch
-        evaluations[0] += 1
-        try:
-            pre = build(ring, slit_x=lo + slit_frac * (hi - lo))
-        except DesignError:
-            out = None  # the slits cannot be laid on this trial outline
-        else:
-            try:
-                out = (pre, eps, predicted(pre, eps))
-            except ConvergenceError:
-                # the forward model did not converge here: score it as a poor trial
-                out = None
-        cache[key] = out
-        return out
+        cache[key] = attempt(ring, lo + slit_frac * (hi - lo), eps)
+        return cache[key]
 
     def residual(p: np.ndarray) -> np.ndarray:
         """Front view (apex heights) then top view (outline half-width), mm."""
@@ -222,12 +217,11 @@ def refine(
         xtol=1e-6,
         ftol=1e-6,
     )
-    best = candidate(sol.x)
-    if best is None or not better(best[2]) or best[2].error.score > slid_check.error.score:
-        best = (slid, strain, slid_check)
-    if not better(best[2]):
+    # the better of the slid grid and the outline search, if either beats the start
+    found = [c for c in (candidate(sol.x), (slid, strain, slid_check)) if c and better(c[2])]
+    if not found:
         return Refinement(start, strain, first, (first.error.score,), evaluations[0])
-    pre, eps, check = best
+    pre, eps, check = min(found, key=lambda c: c[2].error.score)
     # Lay the slits afresh at the final shape so the cut file follows the sheet's rules.
     final = build(pre.outline)
     if len(final.slits) == len(pre.slits):

@@ -126,13 +126,10 @@ def minimize(
             chord = None
         if chord is not None and g_max > tol:
             step = -chord.solve(g)
-            alpha = _line_search(energy, u, free, step, float(g @ step), e0)
+            alpha, trial, e1 = _line_search(energy, u, free, step, float(g @ step), e0)
             if alpha == 1.0:
-                u[free] += step
-                e0 = energy(u)
-                g_last = g_max
+                u, e0, g_last = trial, e1, g_max
                 continue
-            chord = None
         chord = None
         full = hessian(u)
         h = full[free][:, free]
@@ -164,14 +161,13 @@ def minimize(
                 raise ConvergenceError("the 3D model's Newton shift grew without bound")
             fac = factor(h + tau * scale)
         step = -fac.solve(g)
-        alpha = _line_search(energy, u, free, step, float(g @ step), e0)
+        alpha, trial, e1 = _line_search(energy, u, free, step, float(g @ step), e0)
         if alpha == 0.0:
             if stable and g_max <= 1e3 * tol:
                 # rounding floor of the energy: as converged as it gets
                 return NewtonResult(u, it, fac, full)
             raise ConvergenceError("the 3D model's line search stalled")
-        u[free] += alpha * step
-        e0 = energy(u)
+        u, e0 = trial, e1
         if alpha == 1.0 and tau == 0.0:
             chord, g_last = fac, g_max
         # a step the line search had to shorten asks for a larger shift next time
@@ -180,17 +176,18 @@ def minimize(
 
 
 def _line_search(energy, u, free, step, slope, e0):
-    """Largest ``alpha`` in 1, 1/2, 1/4, ... with Armijo decrease of the energy
-    along ``step``; 0.0 if none down to 1e-10."""
+    """``(alpha, u + alpha step, its energy)`` for the largest ``alpha`` in 1, 1/2,
+    1/4, ... with Armijo decrease of the energy; ``(0.0, u, e0)`` if none down to
+    1e-10."""
     alpha = 1.0
     while alpha >= 1e-10:
         trial = u.copy()
         trial[free] += alpha * step
         e1 = energy(trial)
         if np.isfinite(e1) and e1 <= e0 + _ARMIJO * alpha * slope:
-            return alpha
+            return alpha, trial, e1
         alpha *= 0.5
-    return 0.0
+    return 0.0, u, e0
 
 
 def _negative_curvature_step(energy, u, free, h, e0, step_size):
