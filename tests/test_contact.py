@@ -17,7 +17,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from kirigami_cli.app.predict_run import run_prediction
-from kirigami_cli.design import pipeline
+from kirigami_cli.design import refusals
 from kirigami_cli.design import verify as verify_module
 from kirigami_cli.design.pipeline import Options, make_design
 from kirigami_cli.errors import DesignError
@@ -121,7 +121,7 @@ def test_a_design_whose_3d_check_finds_contact_is_refused_and_a_planar_one_warne
     """The verdict depends on the verifying model: the 3D model's contact refuses the
     design (the file would not work), a planar model's is a warning."""
     touching = [Contact((3, 4), True, 0.0, (1.0, 2.0, 3.0))]
-    monkeypatch.setattr(pipeline, "sheet_contacts", lambda *a, **k: touching)
+    monkeypatch.setattr(refusals, "sheet_contacts", lambda *a, **k: touching)
     target = load_target(DESIGNS / "vase.toml")
     warned = make_design(target, Options(boundary_samples=32))
     assert warned.report["contacts"] == [touching[0].as_dict()]

@@ -21,10 +21,13 @@ from kirigami_cli.defaults import (
     VERIFY_MODEL,
 )
 from kirigami_cli.design.inverse import Mapping, affine_mapping, local_mapping
-from kirigami_cli.design.refusals import refuse_if_missed, refuse_too_little_strain
+from kirigami_cli.design.refusals import (
+    refuse_contact,
+    refuse_if_missed,
+    refuse_too_little_strain,
+)
 from kirigami_cli.design.target import PrecursorSpec, Sheet, Target
 from kirigami_cli.errors import ConvergenceError, DesignError, InputError, MethodRefused
-from kirigami_cli.geometry.contact import describe_contacts, sheet_contacts
 from kirigami_cli.geometry.precursor import Precursor, build_precursor, inner_region
 from kirigami_cli.mechanics import elastica
 
@@ -375,16 +378,8 @@ def _finish(target, mapping, precursor, check, notes, tried=None, warn=False) ->
     report["notes"] = list(notes)
     if tried is not None:
         report["methods_tried"] = tried
-    contacts = (
-        [] if check is None else sheet_contacts(check.prediction, precursor, target.sheet.thickness)
-    )
-    if contacts:
-        line = describe_contacts(
-            contacts, check.model, check.strain, ": check with --verify-model shell"
-        )
-        if check.model == "shell":
-            # the most trusted model says the ribbons collide: the file would not work
-            raise DesignError(f"the {mapping.method} design cannot be made: {line}")
+    contacts, line = refuse_contact(check, precursor, target.sheet.thickness, mapping.method)
+    if line is not None:
         warnings.append(line)
         report["warnings"] = list(warnings)
     report["contacts"] = [c.as_dict() for c in contacts]

@@ -1,7 +1,8 @@
 """Refusals of a design that exists but would not work: one line naming the cause.
 
 Each raises :class:`~kirigami_cli.errors.DesignError` (the user's target cannot
-be made as asked), never a plain ValueError.
+be made as asked), never a plain ValueError; a finding too uncertain to refuse
+on is returned as a warning instead.
 """
 
 from __future__ import annotations
@@ -9,9 +10,10 @@ from __future__ import annotations
 import numpy as np
 
 from kirigami_cli.errors import DesignError
+from kirigami_cli.geometry.contact import Contact, describe_contacts, sheet_contacts
 from kirigami_cli.tolerances import MIN_GRIP_TRAVEL
 
-__all__ = ["refuse_if_missed", "refuse_too_little_strain"]
+__all__ = ["refuse_contact", "refuse_if_missed", "refuse_too_little_strain"]
 
 
 def refuse_if_missed(check, max_error: float, method: str, tried: tuple[str, ...] = ()) -> None:
@@ -55,3 +57,20 @@ def refuse_too_little_strain(mapping) -> None:
             f"{travel:.3g} mm (minimum {MIN_GRIP_TRAVEL:g} mm): the target is too flat to "
             "pop up under control; raise its apex or cross-section height"
         )
+
+
+def refuse_contact(check, precursor, thickness: float, method: str):
+    """Ribbons of the verified prediction that touch or cross: ``(contacts, warning
+    line or None)``. Refused when the 3D model found them (the file would not work);
+    a planar model's finding, whose ribbons lean further, is a warning."""
+    if check is None:
+        return [], None
+    contacts: list[Contact] = sheet_contacts(check.prediction, precursor, thickness)
+    if not contacts:
+        return contacts, None
+    line = describe_contacts(
+        contacts, check.model, check.strain, ": check with --verify-model shell"
+    )
+    if check.model == "shell":
+        raise DesignError(f"the {method} design cannot be made: {line}")
+    return contacts, line

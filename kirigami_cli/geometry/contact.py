@@ -179,8 +179,7 @@ def _touch(vertices, near_a, near_b, clearance):
 
 def _edge_points(vertices, faces, spacing):
     """Points along the triangles' edges, no more than ``spacing`` apart, (p, 3)."""
-    e = np.concatenate([faces[:, [0, 1]], faces[:, [1, 2]], faces[:, [2, 0]]])
-    e = np.unique(np.sort(e, axis=1), axis=0)
+    e = _edges(faces)
     p0, p1 = vertices[e[:, 0]], vertices[e[:, 1]]
     n = int(np.max(np.ceil(np.linalg.norm(p1 - p0, axis=1) / spacing))) + 1
     t = np.linspace(0.0, 1.0, n)
@@ -252,6 +251,12 @@ def _near(vertices, faces, tree, reach):
     return faces[np.isfinite(d).reshape(-1, 3).any(axis=1)]
 
 
+def _edges(faces: np.ndarray) -> np.ndarray:
+    """The triangles' edges, each once, as vertex pairs (e, 2)."""
+    e = np.concatenate([faces[:, [0, 1]], faces[:, [1, 2]], faces[:, [2, 0]]])
+    return np.unique(np.sort(e, axis=1), axis=0)
+
+
 def _point(p: np.ndarray) -> tuple[float, float, float]:
     return (float(p[0]), float(p[1]), float(p[2]))
 
@@ -259,8 +264,7 @@ def _point(p: np.ndarray) -> tuple[float, float, float]:
 def _crossing(vertices, edges_of, triangles):
     """First point where an edge of the mesh ``edges_of`` pierces a triangle of
     ``triangles`` (Moller-Trumbore), or None."""
-    e = np.concatenate([edges_of[:, [0, 1]], edges_of[:, [1, 2]], edges_of[:, [2, 0]]])
-    e = np.unique(np.sort(e, axis=1), axis=0)
+    e = _edges(edges_of)
     p0, p1 = vertices[e[:, 0]], vertices[e[:, 1]]
     t0, t1, t2 = (vertices[triangles[:, k]] for k in range(3))
     d = (p1 - p0)[:, None, :]  # (m, 1, 3)
