@@ -195,5 +195,7 @@ def test_clamped_strip_buckles_into_the_closed_form_elastica():
     rho = (free_length - 4.0) / free_length
     m = elastica.m_from_chord_ratio(rho)
     expected = float(elastica.apex_height(m, free_length))
-    height = np.max(shell.positions(u)[:, 2])
+    # pushed 2.6 % past buckling in its first step, the strip may take either
+    # side: which one is rounding's choice, and not what this test is about
+    height = np.max(np.abs(shell.positions(u)[:, 2]))
     assert height == pytest.approx(expected, rel=0.02)

@@ -132,57 +132,74 @@ def dihedral_hessian(x: np.ndarray) -> np.ndarray:
     ``P = (I - 2 n n^T / |n|^2) / |n|^2``, ``d n`` the cross products of the
     edges' derivatives.
     """
-    h = x.shape[0]
-    x0, x1, x2, x3 = x[:, 0], x[:, 1], x[:, 2], x[:, 3]
+    return np.moveaxis(_dihedral_hessian_last(np.moveaxis(x, 0, -1)), -1, 0)
+
+
+def _dihedral_hessian_last(x: np.ndarray) -> np.ndarray:
+    """:func:`dihedral_hessian` with the hinge axis last: ``x`` of shape (4, 3, h)
+    gives (12, 12, h). Every array operation then runs over the long hinge axis,
+    not over axes of length 3, which is what makes it fast in numpy."""
+    h = x.shape[-1]
+    x0, x1, x2, x3 = x[0], x[1], x[2], x[3]
     e0, e1, e2 = x1 - x0, x2 - x0, x3 - x0
     e3, e4 = x2 - x1, x3 - x1
-    n1 = _cross(e0, e1)
-    n2 = _cross(e2, e0)
-    q1, q2 = _dot(n1, n1), _dot(n2, n2)
-    u1 = n1 / q1[:, None]
-    u2 = n2 / q2[:, None]
-    length = np.sqrt(_dot(e0, e0))
-    eye = np.eye(3)
-    p1 = (eye - 2.0 * u1[:, :, None] * n1[:, None, :]) / q1[:, None, None]
-    p2 = (eye - 2.0 * u2[:, :, None] * n2[:, None, :]) / q2[:, None, None]
-    # P [e]x, whose rows are P_i x e
-    p1e0, p1e1 = _cross(p1, e0[:, None]), _cross(p1, e1[:, None])
-    p2e0, p2e2 = _cross(p2, e0[:, None]), _cross(p2, e2[:, None])
-    # d u1 and d u2 by corner, (h, 3, 4, 3): d n1 = e0 x d e1 - e1 x d e0 and
-    # d n2 = e2 x d e0 - e0 x d e2
-    zero3 = np.zeros((h, 3, 3))
-    du1 = np.stack([p1e1 - p1e0, -p1e1, p1e0, zero3], axis=2)
-    du2 = np.stack([p2e0 - p2e2, p2e2, zero3, -p2e0], axis=2)
-    # derivatives of the scalars by corner, (h, 4, 3)
-    zero = np.zeros((h, 3))
-    e_hat = e0 / length[:, None]
-    d_len = np.stack([-e_hat, e_hat, zero, zero], axis=1)
+    n1 = _cross0(e0, e1)
+    n2 = _cross0(e2, e0)
+    q1, q2 = _dot0(n1, n1), _dot0(n2, n2)
+    u1, u2 = n1 / q1, n2 / q2
+    length = np.sqrt(_dot0(e0, e0))
+    eye = np.eye(3)[:, :, None]
+    p1 = (eye - 2.0 * u1[:, None] * n1[None]) / q1  # (3, 3, h), symmetric
+    p2 = (eye - 2.0 * u2[:, None] * n2[None]) / q2
+
+    def rows_cross(p, e):
+        """(i, k, h): component k of row i of ``p`` crossed with ``e``."""
+        return np.swapaxes(_cross0(p, e[:, None]), 0, 1)
+
+    p1e0, p1e1 = rows_cross(p1, e0), rows_cross(p1, e1)
+    p2e0, p2e2 = rows_cross(p2, e0), rows_cross(p2, e2)
+    # d u1 and d u2, (3 components, 4 corners, 3 coordinates, h): d n1 = e0 x d e1
+    # - e1 x d e0 and d n2 = e2 x d e0 - e0 x d e2
+    zero3 = np.zeros((3, 3, h))
+    du1 = np.stack([p1e1 - p1e0, -p1e1, p1e0, zero3], axis=1)
+    du2 = np.stack([p2e0 - p2e2, p2e2, zero3, -p2e0], axis=1)
+    # derivatives of the scalars by corner, (4, 3, h)
+    zero = np.zeros((3, h))
+    e_hat = e0 / length
+    d_len = np.stack([-e_hat, e_hat, zero, zero])
 
     def d_dot_e0(b, corners):
         """d(e0 . b) for the edge b = sum_k corners[k] x_k."""
-        weights = np.asarray(corners, dtype=float)[None, :, None]
-        return np.stack([-b, b, zero, zero], axis=1) + weights * e0[:, None, :]
+        weights = np.asarray(corners, dtype=float)[:, None, None]
+        return np.stack([-b, b, zero, zero]) + weights * e0[None]
 
     def outer(a, b):
-        return a[:, :, None, None] * b[:, None, :, :]
+        return a[:, None, None] * b[None]
 
-    def times(s, a):
-        return s[:, None, None, None] * a
-
-    s03, s04, s01, s02 = _dot(e0, e3), _dot(e0, e4), _dot(e0, e1), _dot(e0, e2)
+    s03, s04, s01, s02 = _dot0(e0, e3), _dot0(e0, e4), _dot0(e0, e1), _dot0(e0, e2)
     d03, d04 = d_dot_e0(e3, [0, -1, 1, 0]), d_dot_e0(e4, [0, -1, 0, 1])
     d01, d02 = d_dot_e0(e1, [-1, 0, 1, 0]), d_dot_e0(e2, [-1, 0, 0, 1])
-    big_l = length[:, None, None, None]
-    out = np.empty((h, 4, 3, 4, 3))
-    out[:, 2] = -(outer(u1, d_len) + big_l * du1)
-    out[:, 3] = -(outer(u2, d_len) + big_l * du2)
-    g0 = s03[:, None] * u1 + s04[:, None] * u2
-    dg0 = outer(u1, d03) + times(s03, du1) + outer(u2, d04) + times(s04, du2)
-    out[:, 0] = -(dg0 - outer(g0, d_len) / big_l) / big_l
-    g1 = s01[:, None] * u1 + s02[:, None] * u2
-    dg1 = outer(u1, d01) + times(s01, du1) + outer(u2, d02) + times(s02, du2)
-    out[:, 1] = (dg1 - outer(g1, d_len) / big_l) / big_l
-    return out.reshape(h, 12, 12)
+    out = np.empty((4, 3, 4, 3, h))
+    out[2] = -(outer(u1, d_len) + length * du1)
+    out[3] = -(outer(u2, d_len) + length * du2)
+    g0 = s03 * u1 + s04 * u2
+    dg0 = outer(u1, d03) + s03 * du1 + outer(u2, d04) + s04 * du2
+    out[0] = -(dg0 - outer(g0, d_len) / length) / length
+    g1 = s01 * u1 + s02 * u2
+    dg1 = outer(u1, d01) + s01 * du1 + outer(u2, d02) + s02 * du2
+    out[1] = (dg1 - outer(g1, d_len) / length) / length
+    return out.reshape(12, 12, h)
+
+
+def _dot0(u, v):
+    return np.sum(u * v, axis=0)
+
+
+def _cross0(a, b):
+    """Cross product over the first axis, broadcasting."""
+    return np.stack(
+        [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]]
+    )
 
 
 def dihedral_angles(x: np.ndarray) -> np.ndarray:
@@ -344,43 +361,52 @@ class ShellEnergy:
     def hessian(self, u: np.ndarray) -> sp.csr_matrix:
         """d^2E/du^2, sparse symmetric, shape (size, size), one fixed pattern."""
         x = self.positions(u)
-        blocks = [self._membrane_hessian(x).ravel()]
+        # every element's entries, in the order _hessian_pattern assembles them:
+        # membrane and hinge blocks element axis last, bending stencils element first
+        entries = np.empty(self._assemble.shape[1])
+        m_end, h_end = self._block_ends
+        entries[:m_end] = self._membrane_hessian(x).ravel()
         n_h = self.topo.hinges.shape[0]
         xh = x[self.topo.hinges]
         g_t = _dihedral_grad(xh).reshape(n_h, 12)
         dw = 2.0 * (self.q @ self.angles(u))
         # the angles' own curvature (symmetric to rounding)
-        blocks.append((dw[:n_h, None, None] * dihedral_hessian(xh)).ravel())
+        curvature = _dihedral_hessian_last(np.ascontiguousarray(np.transpose(xh, (1, 2, 0))))
+        np.multiply(dw[:n_h], curvature, out=entries[m_end:h_end].reshape(curvature.shape))
         # Gauss-Newton part 2 G^T Q G per triangle, G the angles' gradient on its stencil
         f = self.tri.shape[0]
         grad_slots = np.zeros((f, 3, 21))
         g_pad = np.concatenate([g_t, np.zeros((1, 12))])  # row n_h: a free edge, no x
-        hinge_of = np.where(self.topo.angle_of < n_h, self.topo.angle_of, n_h)
-        np.put_along_axis(grad_slots, self._slot_of, g_pad[hinge_of], axis=2)
+        np.put_along_axis(grad_slots, self._slot_of, g_pad[self._hinge_of], axis=2)
         grad_slots[:, :, 18:] = self._free_slot
-        gn = 2.0 * (np.swapaxes(grad_slots, 1, 2) @ (self._q_tri @ grad_slots))
-        blocks.append(gn.ravel())
-        # entries of absent stencil slots land in a last bin, dropped
-        data = np.bincount(self._scatter, weights=np.concatenate(blocks), minlength=self._nnz + 1)
-        data = data[: self._nnz]
+        np.matmul(
+            np.swapaxes(grad_slots, 1, 2),
+            self._q_tri_twice @ grad_slots,
+            out=entries[h_end:].reshape(f, 21, 21),
+        )
+        data = self._assemble @ entries
         return sp.csr_matrix((data, self._indices, self._indptr), shape=(self.size, self.size))
 
     def _membrane_hessian(self, x: np.ndarray) -> np.ndarray:
-        """Per-triangle membrane Hessian (f, 9, 9), analytic (St Venant-Kirchhoff)."""
+        """Per-triangle membrane Hessian (9, 9, f), analytic (St Venant-Kirchhoff),
+        triangle axis last."""
         f, _, _, stress = self._deformation(x)
         g = self._shape_grad  # (f, 3, 2): gradient of each vertex's hat function
-        fg = np.einsum("fij,faj->fai", f, g)  # (f, 3 vertices, 3)
-        gsg = np.einsum("fai,fij,fbj->fab", g, stress, g)
-        gg = np.einsum("fai,fbi->fab", g, g)
-        ffT = np.einsum("fik,fjk->fij", f, f)
-        k = (
-            gsg[:, :, :, None, None] * np.eye(3)
-            + self.lam * np.einsum("fai,fbj->fabij", fg, fg)
-            + self.mu * gg[:, :, :, None, None] * ffT[:, None, None]
-            + self.mu * np.einsum("fbi,faj->fabij", fg, fg)
-        )
-        k *= (self.thickness * self.area)[:, None, None, None, None]
-        return np.transpose(k, (0, 1, 3, 2, 4)).reshape(-1, 9, 9)
+
+        def last(m):  # (f, 3, 3) -> (3, 3, f)
+            return np.ascontiguousarray(np.transpose(m, (1, 2, 0)))
+
+        fg = last(g @ np.swapaxes(f, 1, 2))  # (vertex a, coordinate i, f)
+        gsg = last(g @ stress @ np.swapaxes(g, 1, 2))  # (a, b, f)
+        gg = last(g @ np.swapaxes(g, 1, 2))
+        ffT = last(f @ np.swapaxes(f, 1, 2))  # (i, j, f)
+        # k[a, i, b, j]: row (vertex a, coordinate i), column (vertex b, coordinate j)
+        k = self.mu * (gg[:, None, :, None] * ffT[None, :, None, :])
+        k += self.lam * (fg[:, :, None, None] * fg[None, None])
+        k += self.mu * (fg[:, None, None, :] * np.swapaxes(fg, 0, 1)[None, :, :, None])
+        k += gsg[:, None, :, None] * np.eye(3)[None, :, None, :, None]
+        k *= self.thickness * self.area
+        return k.reshape(9, 9, -1)
 
     def _hessian_pattern(self) -> None:
         """Precompute where every element entry lands in one CSR pattern.
@@ -407,6 +433,8 @@ class ShellEnergy:
                 vert_slot = np.where(hv == own[:, k : k + 1], k, vert_slot)
             slot_of[:, i] = (3 * vert_slot[:, :, None] + np.arange(3)).reshape(f, 12)
         self._slot_of = slot_of
+        self._hinge_of = np.where(self.topo.angle_of < n_h, self.topo.angle_of, n_h)
+        self._q_tri_twice = 2.0 * self._q_tri
         self._free_slot = np.zeros((f, 3, 3))
         for i in range(3):
             self._free_slot[:, i, i] = self.topo.angle_of[:, i] >= n_h
@@ -415,15 +443,27 @@ class ShellEnergy:
         ang_dof = np.where(self.topo.angle_of >= n_h, 3 * self.n + self.topo.angle_of - n_h, none)
         bend_dofs = np.concatenate([pos.reshape(f, 18), ang_dof], axis=1)
         rows, cols = [], []
-        for dofs, size in ((self._tri_dofs, 9), (self._hinge_dofs, 12), (bend_dofs, 21)):
-            rows.append(np.repeat(dofs, size, axis=1).ravel())
-            cols.append(np.tile(dofs, (1, size)).ravel())
+        # membrane and hinge blocks arrive element axis last (9, 9, f) and (12, 12, h)
+        # (fast to compute in numpy), the bending stencils element first (f, 21, 21)
+        for dofs, size, last in (
+            (self._tri_dofs, 9, True),
+            (self._hinge_dofs, 12, True),
+            (bend_dofs, 21, False),
+        ):
+            row = np.repeat(dofs, size, axis=1)
+            col = np.tile(dofs, (1, size))
+            rows.append((row.T if last else row).ravel())
+            cols.append((col.T if last else col).ravel())
         row, col = np.concatenate(rows), np.concatenate(cols)
         valid = (row < none) & (col < none)
         uniq, inverse = np.unique(row[valid] * self.size + col[valid], return_inverse=True)
         self._nnz = uniq.size
-        self._scatter = np.full(row.size, uniq.size, dtype=np.int64)
-        self._scatter[valid] = inverse
+        # the sum over elements as one sparse matrix (stored entry x element entry):
+        # a product with it is faster than np.bincount; absent stencil slots drop out
+        self._assemble = sp.csr_matrix(
+            (np.ones(inverse.size), (inverse, np.flatnonzero(valid))), shape=(uniq.size, row.size)
+        )
+        self._block_ends = (rows[0].size, rows[0].size + rows[1].size)
         self._indices = uniq % self.size
         self._indptr = np.concatenate(
             [[0], np.cumsum(np.bincount(uniq // self.size, minlength=self.size))]

@@ -25,7 +25,7 @@ from kirigami_cli.geometry.precursor import Precursor
 from kirigami_cli.geometry.sheet_mesh import SheetMesh, mesh_precursor
 from kirigami_cli.mechanics.arguments import check_poisson, check_positive_number
 from kirigami_cli.mechanics.shell.energy import ShellEnergy
-from kirigami_cli.mechanics.shell.solver import NewtonResult, factor, minimize
+from kirigami_cli.mechanics.shell.solver import FreeBlock, NewtonResult, minimize
 
 __all__ = ["GRIPS", "ShellModel", "ShellState"]
 
@@ -155,6 +155,7 @@ class ShellModel:
         mask = np.ones(self.energy.size, dtype=bool)
         mask[self.fixed] = False
         self.free = np.flatnonzero(mask)
+        self._block: FreeBlock | None = None
         # the grips move X apart; everything else they hold stays at rest
         self._grip_dx = np.zeros(self.energy.size)
         self._grip_dx[3 * left] = -0.5 * self.x_span
@@ -255,7 +256,7 @@ class ShellModel:
         # tangent predictor: the free unknowns follow the grips to first order
         if state.result is None:
             h = e.hessian(u)
-            fac = factor(h[self.free][:, self.free])
+            fac = self._free_block(h).factor(h)
         else:
             h, fac = state.result.hessian, state.result.factor
         if fac.lu is not None and fac.negative == 0:
@@ -270,8 +271,15 @@ class ShellModel:
             tol=self.force_tol,
             max_iter=max_iter,
             step_size=0.1 * self.precursor.ribbon_width,
+            block=self._free_block(h),
         )
         return ShellState(strain, res.u, self.reaction(res.u), res.iterations, res)
+
+    def _free_block(self, hessian) -> FreeBlock:
+        # one for the model's lifetime: the Hessian's pattern and the free set are fixed
+        if self._block is None:
+            self._block = FreeBlock(hessian, self.free)
+        return self._block
 
     def reaction(self, u: np.ndarray) -> float:
         """Force (N) the right grip pulls with along X in the state ``u``."""

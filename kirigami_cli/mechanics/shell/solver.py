@@ -21,7 +21,7 @@ import scipy.sparse.linalg as spla
 
 from kirigami_cli.errors import ConvergenceError
 
-__all__ = ["NewtonResult", "factor", "minimize"]
+__all__ = ["FreeBlock", "NewtonResult", "factor", "minimize"]
 
 #: Armijo constant of the line search.
 _ARMIJO = 1e-4
@@ -33,13 +33,39 @@ CHORD_CONTRACTION = 0.25
 
 @dataclass(frozen=True)
 class Factor:
-    """LU factors of a symmetric matrix and its count of negative eigenvalues."""
+    """LU factors of a symmetric matrix and its count of negative eigenvalues.
+
+    ``order`` is the symmetric permutation the factors were computed in (None:
+    the matrix's own order).
+    """
 
     lu: object
     negative: int
+    order: np.ndarray | None = None
 
     def solve(self, rhs: np.ndarray) -> np.ndarray:
-        return self.lu.solve(rhs)  # type: ignore[attr-defined]
+        if self.order is None:
+            return self.lu.solve(rhs)  # type: ignore[attr-defined]
+        out = np.empty_like(rhs)
+        out[self.order] = self.lu.solve(rhs[self.order])  # type: ignore[attr-defined]
+        return out
+
+
+def _splu(csc: sp.csc_matrix, ordering: str):
+    return spla.splu(
+        csc, permc_spec=ordering, diag_pivot_thresh=0.0, options={"SymmetricMode": True}
+    )
+
+
+def _inertia(lu, order: np.ndarray | None) -> Factor:
+    """The factors with their count of negative pivots (-1 where unknown: a zero
+    pivot, or row interchanges broke the symmetric elimination)."""
+    if not np.array_equal(lu.perm_r, lu.perm_c):
+        return Factor(lu, -1, order)
+    pivots = lu.U.diagonal()
+    if not np.all(np.isfinite(pivots)) or np.any(pivots == 0):
+        return Factor(lu, -1, order)
+    return Factor(lu, int(np.count_nonzero(pivots < 0)), order)
 
 
 def factor(matrix: sp.spmatrix) -> Factor:
@@ -48,22 +74,90 @@ def factor(matrix: sp.spmatrix) -> Factor:
     ``negative`` is -1 where the count is unknown (a zero pivot, or row
     interchanges broke the symmetric elimination).
     """
-    csc = sp.csc_matrix(matrix)
     try:
-        lu = spla.splu(
-            csc,
-            permc_spec="MMD_AT_PLUS_A",
-            diag_pivot_thresh=0.0,
-            options={"SymmetricMode": True},
-        )
+        lu = _splu(sp.csc_matrix(matrix), "MMD_AT_PLUS_A")
     except RuntimeError:  # exactly singular
         return Factor(None, -1)
-    if not np.array_equal(lu.perm_r, lu.perm_c):
-        return Factor(lu, -1)
-    pivots = lu.U.diagonal()
-    if not np.all(np.isfinite(pivots)) or np.any(pivots == 0):
-        return Factor(lu, -1)
-    return Factor(lu, int(np.count_nonzero(pivots < 0)))
+    return _inertia(lu, None)
+
+
+class FreeBlock:
+    """The free-free block of Hessians that share one sparsity pattern.
+
+    Newton factors the same pattern a hundred times, so what depends on the
+    pattern alone is done once: where each entry of the block sits in the full
+    matrix, the fill-reducing ordering (minimum degree on ``A + A^T``, the one
+    :func:`factor` uses) and the block's entries in that order, ready for
+    SuperLU to factor without reordering.
+
+    Parameters
+    ----------
+    pattern : csr_matrix, shape (size, size)
+        A matrix with the shared pattern (its values are not used).
+    free : ndarray of int
+        Indices of the unknowns the block keeps.
+    """
+
+    def __init__(self, pattern: sp.csr_matrix, free: np.ndarray):
+        self.free = np.asarray(free)
+        self._pattern = (pattern.indices, pattern.indptr)
+        # each stored entry tagged with its position + 1 (exact in float64)
+        tags = sp.csr_matrix(
+            (np.arange(1.0, pattern.nnz + 1.0), pattern.indices, pattern.indptr),
+            shape=pattern.shape,
+        )
+        block = tags[self.free][:, self.free].tocsc()
+        # the ordering of the block's structure (ones: no cancellation, no zero pivot)
+        structure = sp.csc_matrix(
+            (np.ones(block.nnz), block.indices, block.indptr), shape=block.shape
+        )
+        structure = structure + sp.eye(block.shape[0], format="csc") * block.shape[0]
+        order = np.argsort(_splu(structure, "MMD_AT_PLUS_A").perm_c)
+        ordered = block[order][:, order].tocsc()
+        ordered.sort_indices()
+        self.order = order
+        self._take = ordered.data.astype(np.int64) - 1
+        self._indices, self._indptr = ordered.indices, ordered.indptr
+        self._shape = ordered.shape
+        # the diagonal's place among the ordered entries, and among the block's rows
+        diag = tags.diagonal()[self.free].astype(np.int64) - 1
+        if np.any(diag < 0):
+            raise ValueError("the pattern lacks diagonal entries")
+        self._diag_in_full = diag
+        where = np.empty(pattern.nnz, dtype=np.int64)
+        where[self._take] = np.arange(self._take.size)
+        self._diag_slot = where[diag][order]
+
+    def matrix(self, full: sp.csr_matrix) -> sp.csr_matrix:
+        """The free-free block of ``full`` (same pattern as at construction)."""
+        self._check(full)
+        return full[self.free][:, self.free]
+
+    def diagonal(self, full: sp.csr_matrix) -> np.ndarray:
+        """The block's diagonal, in the order of ``free``."""
+        self._check(full)
+        return full.data[self._diag_in_full]
+
+    def factor(self, full: sp.csr_matrix, shift: np.ndarray | None = None) -> Factor:
+        """Factor the block of ``full`` plus ``diag(shift)`` (``shift`` in the
+        order of ``free``) and count its negative eigenvalues."""
+        self._check(full)
+        data = full.data[self._take]
+        if shift is not None:
+            data[self._diag_slot] += shift[self.order]
+        csc = sp.csc_matrix((data, self._indices, self._indptr), shape=self._shape)
+        try:
+            lu = _splu(csc, "NATURAL")
+        except RuntimeError:  # exactly singular
+            return Factor(None, -1, self.order)
+        return _inertia(lu, self.order)
+
+    def _check(self, full: sp.csr_matrix) -> None:
+        if full.indices is not self._pattern[0] and not (
+            np.array_equal(full.indptr, self._pattern[1])
+            and np.array_equal(full.indices, self._pattern[0])
+        ):
+            raise ValueError("the matrix does not have the block's sparsity pattern")
 
 
 @dataclass(frozen=True)
@@ -87,6 +181,7 @@ def minimize(
     max_iter: int = 80,
     saddle_tol: float | None = None,
     step_size: float = 0.1,
+    block: FreeBlock | None = None,
 ) -> NewtonResult:
     """Minimise ``energy`` over the unknowns ``u[free]`` (the others stay put).
 
@@ -105,6 +200,9 @@ def minimize(
         (default ``1e3 tol``), the step follows the most negative curvature.
     step_size : float
         Largest displacement of such a step (the unknowns' units).
+    block : FreeBlock, optional
+        The free block of the Hessian's pattern, where the caller keeps one
+        (built from the first Hessian otherwise).
 
     Raises
     ------
@@ -132,11 +230,12 @@ def minimize(
                 continue
         chord = None
         full = hessian(u)
-        h = full[free][:, free]
+        if block is None:
+            block = FreeBlock(full, free)
         near = g_max <= saddle_tol
         # far from an equilibrium after shifted steps, the unshifted matrix's
         # inertia is not needed: go straight to the shifted one
-        fac = factor(h) if (near or tau_last <= 1e-9) else Factor(None, -1)
+        fac = block.factor(full) if (near or tau_last <= 1e-9) else Factor(None, -1)
         stable = fac.negative == 0
         if stable and g_max <= tol:
             return NewtonResult(u, it, fac, full)
@@ -144,22 +243,23 @@ def minimize(
             # at (or near) a saddle, e.g. a symmetric state past a symmetry-breaking
             # bifurcation, Newton's step has no component along the unstable mode:
             # step down the direction of most negative curvature instead
-            moved = _negative_curvature_step(energy, u, free, h, e0, step_size)
+            moved = _negative_curvature_step(energy, u, free, block.matrix(full), e0, step_size)
             if moved is not None:
                 u, e0 = moved
                 tau_last = 0.0
                 continue
-        scale = sp.diags(np.maximum(np.abs(h.diagonal()), 1e-12 * np.abs(h.diagonal()).max()))
+        diagonal = np.abs(block.diagonal(full))
+        scale = np.maximum(diagonal, 1e-12 * diagonal.max())
         # Levenberg-Marquardt-like shift: start from a tenth of the last one, grow it
         # tenfold until the matrix is positive definite
         tau = 0.1 * tau_last if tau_last > 1e-9 else 0.0
         if tau > 0.0:
-            fac = factor(h + tau * scale)
+            fac = block.factor(full, tau * scale)
         while fac.negative != 0:
             tau = 1e-6 if tau == 0.0 else 10.0 * tau
             if tau > 1e8:
                 raise ConvergenceError("the 3D model's Newton shift grew without bound")
-            fac = factor(h + tau * scale)
+            fac = block.factor(full, tau * scale)
         step = -fac.solve(g)
         alpha, trial, e1 = _line_search(energy, u, free, step, float(g @ step), e0)
         if alpha == 0.0:
