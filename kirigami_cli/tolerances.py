@@ -100,3 +100,10 @@ K_ZERO_TOL = 0.1
 #: (0.02 mm over a 20 mm edge), while a round end within it would need a radius
 #: of curvature above ``w_b / (2 * slope)`` along the whole edge, i.e. be flat.
 END_EDGE_SLOPE = 1e-3
+
+#: A target end whose backbone drops by more than this share of its height within
+#: ``CAP_WINDOW`` of the length from the end is a flat cap (a wall across X): a
+#: round end of radius R drops only sqrt(2 R window) there (a third of the
+#: height for the droplet's), a cap all of it.
+CAP_DROP = 0.5
+CAP_WINDOW = 0.01

@@ -172,6 +172,57 @@ def test_auto_with_every_method_refused_says_why(write_target):
         make_design(load_target(write_target(spike)), _opts(method="auto"))
 
 
+CONE_WITH_CAP = """
+units = "mm"
+[backbone]
+segments = [
+  { type = "line", start = [-40.0, 0.0], end = [0.0, 15.0] },
+  { type = "line", start = [0.0, 15.0], end = [0.0, 0.0] },
+]
+[geodesic]
+apex_to_chord = 0.5
+[sheet]
+ribbon_width = 1.5
+cut_width = 0.2
+boundary_width = 1.5
+"""
+
+
+@pytest.mark.parametrize("method", ["affine", "optimize", "auto"])
+def test_a_target_closed_by_a_flat_cap_is_refused_as_impossible(write_target, method):
+    """A cone closed by a wall across X: no ribbon can make the wall, whichever
+    method, and the message says so (not that the slits should slide)."""
+    with pytest.raises(DesignError) as refused:
+        make_design(load_target(write_target(CONE_WITH_CAP)), _opts(method=method))
+    assert refused.value.field == "backbone"
+    assert str(refused.value) == (
+        "backbone: the target ends in a flat cap at x = 0 mm: the backbone drops 15 mm "
+        "(from z = 15 to 0 mm) within 0.4 mm of its end, and a wall across the stretch "
+        "axis cannot be made of ribbons, which arch across Y; end the shape round (an "
+        "arc) or open (the backbone stopping at its height, a grip edge)"
+    )
+
+
+def test_the_same_cone_left_open_is_not_a_cap(write_target):
+    """Without the wall the cone ends open at its height (a grip edge, as the vase's
+    mouth): no cap refusal, whatever else the design's check finds."""
+    open_cone = CONE_WITH_CAP.replace(
+        '  { type = "line", start = [0.0, 15.0], end = [0.0, 0.0] },\n', ""
+    )
+    assert open_cone != CONE_WITH_CAP
+    try:
+        make_design(load_target(write_target(open_cone)), _opts())
+    except DesignError as exc:
+        assert "flat cap" not in str(exc)
+
+
+def test_round_ends_are_not_caps():
+    """The droplet's round end drops 31 % of its height within the cap window, the
+    vase's open ends 3 %: neither is a cap (the limit is 50 %)."""
+    for path in (DROPLET, VASE):
+        pipeline.refuse_flat_cap(load_target(path).backbone)
+
+
 def test_optimize_always_runs_the_forward_model(small_optimize):
     design = make_design(load_target(DROPLET), _opts(method="optimize", verify=False))
     assert design.verification is not None

@@ -25,6 +25,8 @@ from kirigami_cli.io.target_file import load_target, parse_target
 
 SAMPLES = 32
 BUDGET = {"nodes": 2, "max_evaluations": 8}
+# enough for the correction's search (outline only) to take a step
+CORRECTED_BUDGET = {"nodes": 2, "max_evaluations": 24}
 
 
 def _sheet_kwargs(sheet) -> dict:
@@ -190,6 +192,68 @@ def test_an_unpredictable_start_is_a_design_error(setup):
         refine(shape, mp.outline, 5.0, build, **BUDGET, **kwargs)
 
 
+@pytest.fixture(scope="module")
+def corrected(setup):
+    """The same refinement, corrected against the kinematic model: a different,
+    cheap model stands in for the 3D one, which takes minutes."""
+    shape, mp, build, kwargs = setup
+    calls = []
+
+    def kinematic(precursor, eps):
+        calls.append((precursor, eps))
+        return verify(shape, precursor, eps, model="kinematic", **kwargs)
+
+    result = refine(
+        shape, mp.outline, mp.eps_re, build, **CORRECTED_BUDGET, **kwargs, correct_with=kinematic
+    )
+    return result, calls
+
+
+def test_a_correction_checks_the_energy_optimum_and_its_corrected_sheet(setup, corrected):
+    shape, mp, build, kwargs = setup
+    plain = refine(shape, mp.outline, mp.eps_re, build, **CORRECTED_BUDGET, **kwargs)
+    result, calls = corrected
+    assert result.accurate_evaluations == len(calls) == 2
+    # the correcting model first sees the energy model's optimum
+    np.testing.assert_array_equal(calls[0][0].outline, plain.precursor.outline)
+    assert calls[0][1] == plain.strain
+    assert result.history[:2] == pytest.approx(plain.history, rel=1e-12)
+    # what is returned is judged, and reported, by the correcting model
+    assert result.verification.model == "kinematic"
+    assert result.verification.error.score == min(result.history[2:])
+
+
+def test_a_correction_is_kept_only_where_the_correcting_model_finds_it_better(setup, corrected):
+    shape, _, _, kwargs = setup
+    result, calls = corrected
+    before = verify(shape, calls[0][0], calls[0][1], model="kinematic", **kwargs).error
+    after = result.verification.error
+    assert after.score <= before.score and after.boundary_max <= before.boundary_max
+    # the defect moved the second search, over the outline only (refine.CORRECT_STRAIN)
+    assert not np.array_equal(calls[1][0].outline, calls[0][0].outline)
+    assert calls[1][1] == calls[0][1]
+    second = verify(shape, calls[1][0], calls[1][1], model="kinematic", **kwargs).error
+    assert result.history[3] == pytest.approx(second.score, rel=1e-12)
+    kept = second.score < before.score and second.boundary_max <= before.boundary_max
+    chosen = calls[1] if kept else calls[0]
+    np.testing.assert_array_equal(result.precursor.outline, chosen[0].outline)
+    assert result.strain == chosen[1]
+
+
+def test_a_correction_by_the_search_model_itself_finds_no_defect(setup, run):
+    """Correcting the energy model by itself: the defect is zero, so the second
+    search starts at its own optimum and cannot beat it."""
+    shape, mp, build, kwargs = setup
+    plain, _, _ = run
+
+    def energy(precursor, eps):
+        return verify(shape, precursor, eps, **kwargs)
+
+    result = refine(shape, mp.outline, mp.eps_re, build, **BUDGET, **kwargs, correct_with=energy)
+    assert result.history[2] == pytest.approx(plain.history[-1], rel=1e-12)
+    assert result.verification.error.score == pytest.approx(plain.history[-1], rel=1e-12)
+
+
 def test_pipeline_optimize_reports_the_refinement(monkeypatch):
     """`--method optimize` is refine's result: eta_x follows its strain, notes its history."""
     calls = []
@@ -214,13 +278,13 @@ def test_pipeline_optimize_reports_the_refinement(monkeypatch):
     assert design.verification is got.verification
     if len(got.history) > 1:
         assert design.notes[0] == (
-            f"refined in {got.evaluations} forward solves: surface distance "
+            f"refined in {got.evaluations} energy-model solves: surface distance "
             + " -> ".join(f"{h:.2f}" for h in got.history)
             + " % of length"
         )
     else:  # the vase's worst gap is at its mouth, which the outline does not move
         assert design.notes[0] == (
-            f"searched {got.evaluations} forward solves and found no sheet closer to the "
+            f"searched {got.evaluations} energy-model solves and found no sheet closer to the "
             f"target than the affine start (surface distance {got.history[0]:.2f} % of "
             "length): kept it"
         )
@@ -260,3 +324,18 @@ def test_optimize_never_returns_a_sheet_farther_from_the_target_than_its_start(
     assert result.verification.error.score <= start.score
     assert result.verification.error.boundary_max <= start.boundary_max
     assert result.history[0] == pytest.approx(start.score, rel=1e-12)
+
+
+def test_the_report_notes_say_what_the_search_and_the_correction_did(corrected):
+    result, _ = corrected
+    notes = pipeline.refine_notes(result, "kinematic")
+    energy, accurate = result.history[:-2], result.history[-2:]
+    assert notes[0].startswith(f"refined in {result.evaluations} energy-model solves: ") or (
+        notes[0].startswith(f"searched {result.evaluations} energy-model solves")
+    )
+    assert f"{energy[0]:.2f}" in notes[0]
+    kept = "kept" if result.verification.error.score == accurate[1] else "not kept"
+    assert notes[1] == (
+        "corrected against the kinematic model (defect correction, 2 solves): surface "
+        f"distance {accurate[0]:.2f} -> {accurate[1]:.2f} % of length in that model, {kept}"
+    )

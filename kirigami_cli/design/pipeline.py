@@ -23,6 +23,7 @@ from kirigami_cli.defaults import (
 from kirigami_cli.design.inverse import Mapping, affine_mapping, local_mapping
 from kirigami_cli.design.refusals import (
     refuse_contact,
+    refuse_flat_cap,
     refuse_if_missed,
     refuse_too_little_strain,
 )
@@ -203,6 +204,7 @@ def make_design(target: Target, options: Options | None = None) -> Design:
     opts = options or Options()
     if opts.method not in METHODS:
         raise InputError(f"unknown method '{opts.method}' (use {', '.join(METHODS)})", "method")
+    refuse_flat_cap(target.backbone)
     if opts.method == "auto":
         return _auto(target, opts)
     mapping, precursor, check, notes = _run_method(target, opts.method, opts)
@@ -284,12 +286,19 @@ def _run_method(target: Target, method: str, opts: Options):
     if method == "optimize":
         from kirigami_cli.design.refine import refine
 
+        correct_with = None
+        if opts.verify_model != "energy":
+
+            def correct_with(precursor, eps):
+                return verify(shape, precursor, eps, model=opts.verify_model, **kwargs)
+
         result = refine(
             shape,
             mapping.outline,
             mapping.eps_re,
             build,
             boundary_samples=opts.boundary_samples,
+            correct_with=correct_with,
             **kwargs,
         )
         mapping = replace(
@@ -299,23 +308,8 @@ def _run_method(target: Target, method: str, opts: Options):
             eps_re=result.strain,
             eta_x=1.0 / (1.0 + result.strain),
         )
-        if len(result.history) > 1:
-            notes.append(
-                f"refined in {result.evaluations} forward solves: surface distance "
-                + " -> ".join(f"{h:.2f}" for h in result.history)
-                + " % of length"
-            )
-        else:
-            notes.append(
-                f"searched {result.evaluations} forward solves and found no sheet closer "
-                f"to the target than the affine start (surface distance "
-                f"{result.history[0]:.2f} % of length): kept it"
-            )
+        notes.extend(refine_notes(result, opts.verify_model))
         check = result.verification
-        if opts.verify_model != "energy":
-            check = verify(
-                shape, result.precursor, result.strain, model=opts.verify_model, **kwargs
-            )
         return mapping, result.precursor, check, notes
     precursor = build(mapping.outline)
     check = verify(
@@ -327,6 +321,41 @@ def _run_method(target: Target, method: str, opts: Options):
         **kwargs,
     )
     return mapping, precursor, check, notes
+
+
+def refine_notes(result, verify_model: str) -> list[str]:
+    """What the optimizer did, for the report: its solves and surface distances."""
+    history = result.history
+    if result.accurate_evaluations == 0:
+        searched = history[:2]
+    else:
+        searched = history[: len(history) - result.accurate_evaluations]
+    if len(searched) > 1:
+        notes = [
+            f"refined in {result.evaluations} energy-model solves: surface distance "
+            + " -> ".join(f"{h:.2f}" for h in searched)
+            + " % of length"
+        ]
+    else:
+        notes = [
+            f"searched {result.evaluations} energy-model solves and found no sheet closer "
+            f"to the target than the affine start (surface distance "
+            f"{searched[0]:.2f} % of length): kept it"
+        ]
+    accurate = history[len(searched) :]
+    if len(accurate) == 2:
+        kept = "kept" if result.verification.error.score == accurate[1] else "not kept"
+        notes.append(
+            f"corrected against the {verify_model} model (defect correction, 2 solves): "
+            f"surface distance {accurate[0]:.2f} -> {accurate[1]:.2f} % of length in "
+            f"that model, {kept}"
+        )
+    elif len(accurate) == 1:
+        notes.append(
+            f"the {verify_model} model's correction could not be laid out: surface "
+            f"distance {accurate[0]:.2f} % of length in that model, uncorrected"
+        )
+    return notes
 
 
 def _auto(target: Target, opts: Options) -> Design:

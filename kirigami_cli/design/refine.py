@@ -25,6 +25,13 @@ The search is judged by the headline error, the surface distance
 (:attr:`~kirigami_cli.design.metrics.ShapeError.score`): its result is kept only
 if its surface distance is lower than the start's and its outline error not
 higher; otherwise the start is returned.
+
+Given a more accurate model (the 3D one), one round of defect correction follows:
+the accurate model's deviation at the energy optimum minus the energy model's is
+added to the residual, the energy-model search runs again from the optimum, and
+the accurate model checks the result, which is kept only if it is better there.
+Each search costs energy-model solves (a few ms); the correction two solves of
+the accurate model (seconds to minutes).
 """
 
 from __future__ import annotations
@@ -43,6 +50,9 @@ from kirigami_cli.geometry.precursor import Precursor
 #: so the trust region shrinks away from it.
 _FAILED = 1e3
 
+#: Whether the correction round may change the strain as well as the outline.
+CORRECT_STRAIN = False
+
 #: Offsets of the slit grid tried, evenly over one pitch (the centred one included).
 GRID_OFFSETS = 9
 
@@ -60,9 +70,13 @@ class Refinement:
     verification : Verification
         Its prediction at eps_re against the target.
     history : tuple of float
-        Surface distance (% of length): the start, then the result.
+        Surface distance (% of length): the start, then the result, in the
+        energy model; with a correction, then the accurate model's at the energy
+        optimum and at the corrected sheet.
     evaluations : int
-        Forward solves spent.
+        Energy-model solves spent.
+    accurate_evaluations : int
+        Solves of the correcting model (0 without a correction).
     """
 
     precursor: Precursor = field(repr=False)
@@ -70,6 +84,7 @@ class Refinement:
     verification: Verification
     history: tuple[float, ...]
     evaluations: int
+    accurate_evaluations: int = 0
 
 
 def _hats(x: np.ndarray, nodes: np.ndarray) -> np.ndarray:
@@ -90,6 +105,7 @@ def refine(
     nodes: int = 6,
     max_evaluations: int = 80,
     boundary_samples: int | None = None,
+    correct_with=None,
 ) -> Refinement:
     """Refine a precursor so its energy-model prediction meets the target.
 
@@ -107,7 +123,11 @@ def refine(
         Stations of the half-width correction.
     max_evaluations : int
         Forward solves the outline search may spend (the grid's slide spends
-        ``GRID_OFFSETS - 1`` more, the start one).
+        ``GRID_OFFSETS - 1`` more, the start one; a correction round as many again).
+    correct_with : callable, optional
+        ``correct_with(precursor, eps) -> Verification`` by a more accurate model
+        (the 3D one): the energy-model optimum is then corrected against it by one
+        round of defect correction, and the verification returned is that model's.
 
     Raises
     ------
@@ -183,12 +203,9 @@ def refine(
         cache[key] = attempt(ring, lo + slit_frac * (hi - lo), eps)
         return cache[key]
 
-    def residual(p: np.ndarray) -> np.ndarray:
-        """Front view (apex heights) then top view (outline half-width), mm."""
-        got = candidate(p)
-        if got is None:
-            return np.full(2 * stations.size, _FAILED)
-        check = got[2]
+    def deviation(check: Verification) -> np.ndarray:
+        """Front view (apex heights) then top view (outline half-width) from the
+        target at the stations, mm."""
         a = check.predicted_apex()
         upper = outer_upper(check.prediction)
         upper[:, 0] += check.shift_x
@@ -198,34 +215,75 @@ def refine(
             [np.interp(stations, a[:, 0], np.abs(a[:, 1])) - z_target, y - y_target]
         )
 
-    def better(check: Verification) -> bool:
-        """Lower surface distance, outline no worse than the start's."""
+    def residual(p: np.ndarray, defect: np.ndarray | None = None) -> np.ndarray:
+        """:func:`deviation` of the energy model's prediction, plus ``defect``."""
+        got = candidate(p)
+        if got is None:
+            return np.full(2 * stations.size, _FAILED)
+        out = deviation(got[2])
+        return out if defect is None else out + defect
+
+    def better(check: Verification, than: Verification = first) -> bool:
+        """Lower surface distance, outline no worse."""
         return (
-            check.error.score < first.error.score
-            and check.error.boundary_max <= first.error.boundary_max
+            check.error.score < than.error.score
+            and check.error.boundary_max <= than.error.boundary_max
         )
 
+    def search(
+        start_p: np.ndarray, defect: np.ndarray | None = None, vary_strain: bool = True
+    ) -> np.ndarray:
+        """Least-squares parameters from ``start_p``; the strain held at its start
+        value unless ``vary_strain``."""
+        free = nodes + 1 if vary_strain else nodes
+
+        def full(q: np.ndarray) -> np.ndarray:
+            return np.concatenate([q, start_p[free:]])
+
+        sol = least_squares(
+            lambda q: residual(full(q), defect),
+            start_p[:free],
+            method="trf",
+            diff_step=1e-3,
+            x_scale=0.1,
+            bounds=(np.full(free, -1.0), np.full(free, 1.0)),
+            max_nfev=max(2, max_evaluations // (nodes + 2)),
+            xtol=1e-6,
+            ftol=1e-6,
+        )
+        return full(sol.x)
+
     p0 = np.zeros(nodes + 1)
-    sol = least_squares(
-        residual,
-        p0,
-        method="trf",
-        diff_step=1e-3,
-        x_scale=0.1,
-        bounds=(np.full(nodes + 1, -1.0), np.full(nodes + 1, 1.0)),
-        max_nfev=max(2, max_evaluations // (nodes + 2)),
-        xtol=1e-6,
-        ftol=1e-6,
-    )
+    p_found = search(p0)
     # the better of the slid grid and the outline search, if either beats the start
-    found = [c for c in (candidate(sol.x), (slid, strain, slid_check)) if c and better(c[2])]
-    if not found:
-        return Refinement(start, strain, first, (first.error.score,), evaluations[0])
-    pre, eps, check = min(found, key=lambda c: c[2].error.score)
-    # Lay the slits afresh at the final shape so the cut file follows the sheet's rules.
-    final = build(pre.outline)
-    if len(final.slits) == len(pre.slits):
-        check_final = predicted(final, eps)
-        if better(check_final) and check_final.error.score <= check.error.score:
-            pre, check = final, check_final
-    return Refinement(pre, eps, check, (first.error.score, check.error.score), evaluations[0])
+    searched = candidate(p_found)
+    found = [(c, p) for c, p in ((searched, p_found), ((slid, strain, slid_check), p0)) if c]
+    found = [(c, p) for c, p in found if better(c[2])]
+    pre, eps, check, p_best = start, strain, first, p0
+    if found:
+        (pre, eps, check), p_best = min(found, key=lambda cp: cp[0][2].error.score)
+        # Lay the slits afresh at the final shape so the cut file follows the rules.
+        final = build(pre.outline)
+        if len(final.slits) == len(pre.slits):
+            check_final = predicted(final, eps)
+            if better(check_final) and check_final.error.score <= check.error.score:
+                pre, check = final, check_final
+    history = (first.error.score, check.error.score) if found else (first.error.score,)
+    if correct_with is None:
+        return Refinement(pre, eps, check, history, evaluations[0])
+    # Defect correction (output space mapping): the accurate model's deviation from
+    # the target minus the energy model's, at the energy optimum, is what the energy
+    # model gets wrong about this sheet. Search again with it added to the residual,
+    # so the energy model aims where the accurate one says the sheet will land; keep
+    # the new sheet only if the accurate model finds it better.
+    accurate = correct_with(pre, eps)
+    history = (*history, accurate.error.score)
+    defect = deviation(accurate) - deviation(check)
+    corrected = candidate(search(p_best, defect, vary_strain=CORRECT_STRAIN))
+    if corrected is None:
+        return Refinement(pre, eps, accurate, history, evaluations[0], 1)
+    check_corrected = correct_with(corrected[0], corrected[1])
+    history = (*history, check_corrected.error.score)
+    if better(check_corrected, accurate):
+        return Refinement(corrected[0], corrected[1], check_corrected, history, evaluations[0], 2)
+    return Refinement(pre, eps, accurate, history, evaluations[0], 2)

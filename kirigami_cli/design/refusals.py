@@ -11,9 +11,14 @@ import numpy as np
 
 from kirigami_cli.errors import DesignError
 from kirigami_cli.geometry.contact import Contact, describe_contacts, sheet_contacts
-from kirigami_cli.tolerances import MIN_GRIP_TRAVEL
+from kirigami_cli.tolerances import CAP_DROP, CAP_WINDOW, MIN_GRIP_TRAVEL
 
-__all__ = ["refuse_contact", "refuse_if_missed", "refuse_too_little_strain"]
+__all__ = [
+    "refuse_contact",
+    "refuse_flat_cap",
+    "refuse_if_missed",
+    "refuse_too_little_strain",
+]
 
 
 def refuse_if_missed(check, max_error: float, method: str, tried: tuple[str, ...] = ()) -> None:
@@ -74,3 +79,35 @@ def refuse_contact(check, precursor, thickness: float, method: str):
     if check.model == "shell":
         raise DesignError(f"the {method} design cannot be made: {line}")
     return contacts, line
+
+
+def refuse_flat_cap(backbone: np.ndarray | None) -> None:
+    """Refuse a target that ends in a flat cap: a wall across the stretch axis.
+
+    Parameters
+    ----------
+    backbone : ndarray, shape (n, 2), or None
+        The target's (x, z) backbone as given (mm), or None where it is derived
+        from the boundary (whose straight end edges are open grip edges).
+
+    Ribbons arch across Y between the slits, each in its own plane x = const, so
+    none can fill a wall: the sheet can end round (an arc) or open (the backbone
+    stopping at its height, a grip edge), never closed by a flat cap.
+    """
+    if backbone is None:
+        return
+    x, z = backbone[:, 0], backbone[:, 1]
+    height = float(z.max())
+    window = CAP_WINDOW * float(np.ptp(x))
+    for end_x in (float(x.min()), float(x.max())):
+        near = np.abs(x - end_x) <= window
+        drop = float(np.ptp(z[near]))
+        if drop > CAP_DROP * height:
+            raise DesignError(
+                f"the target ends in a flat cap at x = {end_x:.4g} mm: the backbone drops "
+                f"{drop:.3g} mm (from z = {z[near].max():.3g} to {z[near].min():.3g} mm) "
+                f"within {window:.2g} mm of its end, and a wall across the stretch axis "
+                "cannot be made of ribbons, which arch across Y; end the shape round (an "
+                "arc) or open (the backbone stopping at its height, a grip edge)",
+                "backbone",
+            )
