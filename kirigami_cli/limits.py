@@ -80,3 +80,6 @@ MAX_NAME_BYTES = 200
 #: Largest mesh refinement of the 3D model: 6 makes a 30 mm circle about
 #: 100,000 unknowns, minutes per strain on one core.
 MAX_REFINEMENT = 6
+
+#: Units of a multi-unit sheet.
+MAX_UNITS = 64

@@ -23,7 +23,8 @@ from kirigami_cli.design.pipeline import (
     ribbon_width_for_count,
 )
 from kirigami_cli.errors import DesignError, InputError
-from kirigami_cli.io.target_file import load_document, load_target
+from kirigami_cli.io.documents import load_document
+from kirigami_cli.io.target_file import load_target
 
 SAMPLES = 32
 VASE = DESIGNS / "vase.toml"

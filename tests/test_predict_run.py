@@ -269,3 +269,49 @@ def test_a_dxf_needs_a_strain_and_reports_its_units(circle_dxf):
     assert "  read the DXF in mm ($INSUNITS 4)" in run.summary().splitlines()
     assert run.check is None
     assert math.isfinite(run.last.gaussian_curvature)
+
+
+# ------------------------------------------------------------ multi-unit sheets
+
+WAVE = DESIGNS / "wave.toml"
+
+
+def test_a_multi_unit_sheet_carries_each_units_side_to_its_ribbons():
+    src = load_source(WAVE)
+    assert src.pop is not None and not src.all_up
+    assert len(src.pop) == len(src.precursor.ribbons)
+    # units up, down, up; the two joints left to the mechanics
+    runs = [p for p in src.pop]
+    assert runs.count(0) == 2
+    first, second = runs.index(0), len(runs) - 1 - runs[::-1].index(0)
+    assert set(runs[:first]) == {1} and set(runs[first + 1 : second]) == {-1}
+    assert set(runs[second + 1 :]) == {1}
+
+
+def test_the_3d_model_starts_each_ribbon_bowed_to_its_side():
+    from kirigami_cli.mechanics.shell import ShellModel
+
+    src = load_source(WAVE)
+    model = ShellModel(
+        src.precursor,
+        youngs_modulus=src.material.youngs_modulus,
+        poisson=src.material.poisson,
+        thickness=src.thickness,
+        pop=np.asarray(src.pop),
+    )
+    x = model.energy.positions(model._bumped())
+    mid_z = np.array([x[line[line.size // 2], 2] for line in model.mesh.centre_lines])
+    np.testing.assert_array_equal(np.sign(mid_z), np.asarray(src.pop))
+    # and the imperfection load pushes the same way
+    loads = np.array([model.load[3 * line[line.size // 2] + 2] for line in model.mesh.centre_lines])
+    np.testing.assert_array_equal(np.sign(loads), np.asarray(src.pop))
+
+
+@pytest.mark.parametrize("model", ["kinematic", "energy"])
+def test_the_planar_models_refuse_a_sheet_that_sets_ribbons_down(model):
+    with pytest.raises(InputError) as refused:
+        run_prediction(WAVE, [0.1], model=model)
+    assert str(refused.value) == (
+        "model: this sheet sets ribbons to pop down or leaves them to the mechanics, and "
+        f"the {model} model pops every ribbon up: use --model shell"
+    )

@@ -328,7 +328,7 @@ def test_optimize_never_returns_a_sheet_farther_from_the_target_than_its_start(
 
 def test_the_report_notes_say_what_the_search_and_the_correction_did(corrected):
     result, _ = corrected
-    notes = pipeline.refine_notes(result, "kinematic")
+    notes = refine_module.refine_notes(result, "kinematic")
     energy, accurate = result.history[:-2], result.history[-2:]
     assert notes[0].startswith(f"refined in {result.evaluations} energy-model solves: ") or (
         notes[0].startswith(f"searched {result.evaluations} energy-model solves")

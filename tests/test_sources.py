@@ -18,7 +18,8 @@ from kirigami_cli.design.inverse import affine_mapping
 from kirigami_cli.design.pipeline import make_precursor_design
 from kirigami_cli.errors import InputError
 from kirigami_cli.geometry.outline import upper_half
-from kirigami_cli.io.target_file import load_document, load_target
+from kirigami_cli.io.documents import load_document
+from kirigami_cli.io.target_file import load_target
 from kirigami_cli.mechanics.materials import PRESETS
 
 

@@ -274,7 +274,7 @@ boundary_width = 0.75
     ],
 )
 def test_bad_precursor_file_is_refused(write_target, segments, message):
-    from kirigami_cli.io.target_file import load_document
+    from kirigami_cli.io.documents import load_document
 
     with pytest.raises(InputError, match=message):
         load_document(write_target(PRECURSOR.replace("SEGMENTS", segments)))
@@ -282,7 +282,7 @@ def test_bad_precursor_file_is_refused(write_target, segments, message):
 
 def test_precursor_file_upper_half_is_mirrored(write_target):
     from kirigami_cli.design.target import PrecursorSpec
-    from kirigami_cli.io.target_file import load_document
+    from kirigami_cli.io.documents import load_document
 
     spec = load_document(
         write_target(
@@ -293,6 +293,84 @@ def test_precursor_file_upper_half_is_mirrored(write_target):
     assert spec.outline[:, 1].min() == pytest.approx(-5.0) and spec.outline[
         :, 1
     ].max() == pytest.approx(5.0)
+
+
+RECT = '[{ type = "polyline", points = [[0,0],[0,12],[20,12],[20,0]] }]'
+UNITS = """
+units = "mm"
+[precursor]
+units = UNITS
+[sheet]
+ribbon_width = 1.5
+cut_width = 0.2
+boundary_width = 0.75
+"""
+
+
+def test_units_are_placed_side_by_side_sharing_one_band(write_target):
+    from kirigami_cli.io.documents import load_document
+
+    spec = load_document(
+        write_target(
+            UNITS.replace(
+                "UNITS",
+                f'[{{ segments = {RECT} }}, {{ segments = {RECT}, pop = "down" }}, '
+                f'{{ segments = {RECT}, pop = "auto" }}]',
+            )
+        )
+    )
+    assert [u.pop for u in spec.units] == [1, -1, 0]
+    # each unit's left end overlaps the previous one's right end by the band width
+    lefts = [u.outline[:, 0].min() for u in spec.units]
+    assert lefts == pytest.approx([0.0, 19.25, 38.5])
+    assert spec.outline[:, 0].min() == 0.0 and spec.outline[:, 0].max() == pytest.approx(58.5)
+    assert spec.outline[:, 1].max() == pytest.approx(12.0)
+
+
+@pytest.mark.parametrize(
+    "units, message",
+    [
+        ("[]", r"^precursor.units: must be a non-empty array of units$"),
+        ("5", r"^precursor.units: must be a non-empty array of units$"),
+        (
+            f'[{{ segments = {RECT}, pop = "sideways" }}]',
+            r"^precursor.units\[0\].pop: must be one of up, down, auto, not 'sideways'$",
+        ),
+        (f"[{{ segments = {RECT}, colour = 1 }}]", r"^precursor.units\[0\].colour: unknown key"),
+        ('[{ pop = "up" }]', r"^precursor.units\[0\].segments: is required but missing$"),
+        (
+            f'[{{ segments = {RECT} }}, {{ segments = [{{ type = "polyline", '
+            'points = [[0,0],[0,3],[20,3],[20,0]] }], pop = "up" }]',
+            None,
+        ),
+    ],
+)
+def test_bad_units_are_refused_naming_the_unit(write_target, units, message):
+    from kirigami_cli.io.documents import load_document
+
+    path = write_target(UNITS.replace("UNITS", units))
+    if message is None:  # a lower unit still shares part of the edge: joined
+        assert len(load_document(path).units) == 2
+        return
+    with pytest.raises(InputError, match=message):
+        load_document(path)
+
+
+def test_units_that_do_not_join_are_refused(write_target):
+    """A unit so low that, overlapped by the band, it meets its neighbour nowhere
+    the neighbour has material: the two do not make one sheet."""
+    from kirigami_cli.io.documents import load_document
+
+    apart = '[{ type = "polyline", points = [[0,0],[0,12],[20,12],[20,0]] }]'
+    # an outline given as a closed curve far above the axis: no shared edge
+    floating = '[{ type = "polyline", points = [[0,20],[20,20],[20,30],[0,30],[0,20]] }]'
+    path = write_target(
+        UNITS.replace("UNITS", f"[{{ segments = {apart} }}, {{ segments = {floating} }}]")
+    )
+    with pytest.raises(
+        InputError, match=r"^precursor.units: neighbouring units must share an edge"
+    ):
+        load_document(path)
 
 
 # ------------------------------------------------------------------ the one validator
@@ -363,7 +441,7 @@ def test_precursor_file_drops_slits_shorter_than_four_ribbon_widths(write_target
     """min_slit_length defaults to 4 ribbon widths for a [precursor] sheet too, as for a
     target (docs/target-format.md)."""
     from kirigami_cli.design.pipeline import make_precursor_design
-    from kirigami_cli.io.target_file import load_document
+    from kirigami_cli.io.documents import load_document
 
     # a rhombus: the slits shorten towards its two tips
     rhombus = PRECURSOR.replace(

@@ -302,7 +302,7 @@ def run_design(
         If the target has no working design, or its layout would not cut out one
         sound sheet.
     """
-    from kirigami_cli.io.target_file import load_document
+    from kirigami_cli.io.documents import load_document
 
     opts = options or DesignOptions()
     doc = load_document(path, sheet_overrides)

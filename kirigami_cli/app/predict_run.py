@@ -285,6 +285,7 @@ def _shell_sweep(src: Source, strains, refinement, grip, grip_size) -> list:
         refinement=refinement,
         grip=grip,
         grip_size=grip_size,
+        pop=None if src.pop is None else np.asarray(src.pop),
     )
     return [shell_prediction(model, model.solve(eps)) for eps in strains]
 
@@ -332,7 +333,14 @@ def run_prediction(
         strains = [src.design_strain]
     chosen = model
     if model == "auto":
-        chosen = pick_model(tolerance)
+        # the planar models pop every ribbon up: a sheet that sets sides needs the 3D one
+        chosen = pick_model(tolerance) if src.all_up else "shell"
+    if chosen != "shell" and not src.all_up:
+        raise InputError(
+            f"this sheet sets ribbons to pop down or leaves them to the mechanics, and "
+            f"the {chosen} model pops every ribbon up: use --model shell",
+            field="model",
+        )
     kwargs: dict[str, Any] = {
         "model": chosen,
         "youngs_modulus": src.material.youngs_modulus,

@@ -50,6 +50,9 @@ class Source:
         the input is a DXF.
     warnings : tuple of str
         One line each, about the input (a DXF's size implausible for its units).
+    pop : tuple of int or None
+        Side each ribbon pops to, where the input sets it (a multi-unit sheet):
+        +1 up, -1 down, 0 left to the mechanics; None: all up.
     """
 
     name: str
@@ -60,6 +63,12 @@ class Source:
     target: TargetShape | None = field(default=None, repr=False)
     units: DxfUnits | None = None
     warnings: tuple[str, ...] = ()
+    pop: tuple[int, ...] | None = None
+
+    @property
+    def all_up(self) -> bool:
+        """Every ribbon pops up (the only case the planar models describe)."""
+        return self.pop is None or all(p == 1 for p in self.pop)
 
 
 def _material(name: str | None, default: Material, field_name: str) -> Material:
@@ -103,13 +112,19 @@ def load_source(
     if suffix == ".toml":
         from kirigami_cli.design.pipeline import Options, make_design, make_precursor_design
         from kirigami_cli.design.target import PrecursorSpec
-        from kirigami_cli.io.target_file import load_document
+        from kirigami_cli.io.documents import load_document
 
         overrides.update({"material": material, "thickness": thickness})
         doc = load_document(path, overrides)
         if isinstance(doc, PrecursorSpec):
             flat = make_precursor_design(doc)
-            return Source(doc.name, flat.precursor, doc.sheet.material, doc.sheet.thickness)
+            return Source(
+                doc.name,
+                flat.precursor,
+                doc.sheet.material,
+                doc.sheet.thickness,
+                pop=flat.ribbon_pop,
+            )
         design = make_design(doc, Options(verify=False))
         mp = design.mapping
         assert mp is not None  # a target's design has its mapping

@@ -30,6 +30,7 @@ from kirigami_cli.design.refusals import (
 from kirigami_cli.design.target import PrecursorSpec, Sheet, Target
 from kirigami_cli.errors import ConvergenceError, DesignError, InputError, MethodRefused
 from kirigami_cli.geometry.precursor import Precursor, build_precursor, inner_region
+from kirigami_cli.geometry.units import lay_out_units
 from kirigami_cli.mechanics import elastica
 
 if TYPE_CHECKING:
@@ -58,6 +59,9 @@ class Design:
     bending : PeakBending or None
         The ribbons' peak bending strain at eps_re (None for a flat sheet given
         directly, which has no eps_re).
+    ribbon_pop : tuple of int or None
+        Side each ribbon pops to (+1 up, -1 down, 0 left to the mechanics) where
+        the sheet sets it (a multi-unit sheet); None: all up.
     """
 
     target: Target | PrecursorSpec
@@ -68,6 +72,7 @@ class Design:
     verification: Verification | None = field(default=None, repr=False)
     notes: tuple[str, ...] = ()
     bending: PeakBending | None = None
+    ribbon_pop: tuple[int, ...] | None = None
 
     @property
     def name(self) -> str:
@@ -284,7 +289,7 @@ def _run_method(target: Target, method: str, opts: Options):
     shape = TargetShape(mapping.backbone, upper_half(mapping.boundary), mapping.m)
     kwargs = _material_kwargs(target)
     if method == "optimize":
-        from kirigami_cli.design.refine import refine
+        from kirigami_cli.design.refine import refine, refine_notes
 
         correct_with = None
         if opts.verify_model != "energy":
@@ -321,41 +326,6 @@ def _run_method(target: Target, method: str, opts: Options):
         **kwargs,
     )
     return mapping, precursor, check, notes
-
-
-def refine_notes(result, verify_model: str) -> list[str]:
-    """What the optimizer did, for the report: its solves and surface distances."""
-    history = result.history
-    if result.accurate_evaluations == 0:
-        searched = history[:2]
-    else:
-        searched = history[: len(history) - result.accurate_evaluations]
-    if len(searched) > 1:
-        notes = [
-            f"refined in {result.evaluations} energy-model solves: surface distance "
-            + " -> ".join(f"{h:.2f}" for h in searched)
-            + " % of length"
-        ]
-    else:
-        notes = [
-            f"searched {result.evaluations} energy-model solves and found no sheet closer "
-            f"to the target than the affine start (surface distance "
-            f"{searched[0]:.2f} % of length): kept it"
-        ]
-    accurate = history[len(searched) :]
-    if len(accurate) == 2:
-        kept = "kept" if result.verification.error.score == accurate[1] else "not kept"
-        notes.append(
-            f"corrected against the {verify_model} model (defect correction, 2 solves): "
-            f"surface distance {accurate[0]:.2f} -> {accurate[1]:.2f} % of length in "
-            f"that model, {kept}"
-        )
-    elif len(accurate) == 1:
-        notes.append(
-            f"the {verify_model} model's correction could not be laid out: surface "
-            f"distance {accurate[0]:.2f} % of length in that model, uncorrected"
-        )
-    return notes
 
 
 def _auto(target: Target, opts: Options) -> Design:
@@ -427,13 +397,33 @@ def make_precursor_design(spec: PrecursorSpec) -> Design:
     """
     sheet = spec.sheet
     width = ribbon_width(sheet, spec.outline)
-    precursor = build_precursor(
-        spec.outline,
-        ribbon_width=width,
-        cut_width=sheet.cut_width,
-        boundary_width=sheet.boundary_width,
-        min_slit_length=min_slit_length(sheet, width),
-    )
+    layout: dict = {
+        "ribbon_width": width,
+        "cut_width": sheet.cut_width,
+        "boundary_width": sheet.boundary_width,
+        "min_slit_length": min_slit_length(sheet, width),
+    }
+    pop = None
+    units_report = []
+    if spec.units:
+        laid = lay_out_units(spec.outline, [u.outline for u in spec.units], **layout)
+        precursor = laid.precursor
+        pop = tuple(int(p) for p in laid.ribbon_pop([u.pop for u in spec.units]))
+        side = {1: "up", -1: "down", 0: "auto"}
+        for k, unit in enumerate(spec.units):
+            units_report.append(
+                {
+                    "index": k,
+                    "x_range_mm": [
+                        float(unit.outline[:, 0].min()),
+                        float(unit.outline[:, 0].max()),
+                    ],
+                    "pop": side[unit.pop],
+                    "ribbons": [int(r) for r in np.flatnonzero(laid.unit_of_ribbon == k)],
+                }
+            )
+    else:
+        precursor = build_precursor(spec.outline, **layout)
     report = {
         "kirigami_cli_version": __version__,
         "name": spec.name,
@@ -441,7 +431,9 @@ def make_precursor_design(spec: PrecursorSpec) -> Design:
         **layout_report(precursor, sheet),
         "warnings": [],
     }
-    return Design(spec, None, precursor, report)
+    if spec.units:
+        report["units"] = units_report
+    return Design(spec, None, precursor, report, ribbon_pop=pop)
 
 
 def layout_report(precursor: Precursor, sheet) -> dict:

@@ -287,3 +287,38 @@ def refine(
     if better(check_corrected, accurate):
         return Refinement(corrected[0], corrected[1], check_corrected, history, evaluations[0], 2)
     return Refinement(pre, eps, accurate, history, evaluations[0], 2)
+
+
+def refine_notes(result, verify_model: str) -> list[str]:
+    """What the optimizer did, for the report: its solves and surface distances."""
+    history = result.history
+    if result.accurate_evaluations == 0:
+        searched = history[:2]
+    else:
+        searched = history[: len(history) - result.accurate_evaluations]
+    if len(searched) > 1:
+        notes = [
+            f"refined in {result.evaluations} energy-model solves: surface distance "
+            + " -> ".join(f"{h:.2f}" for h in searched)
+            + " % of length"
+        ]
+    else:
+        notes = [
+            f"searched {result.evaluations} energy-model solves and found no sheet closer "
+            f"to the target than the affine start (surface distance "
+            f"{searched[0]:.2f} % of length): kept it"
+        ]
+    accurate = history[len(searched) :]
+    if len(accurate) == 2:
+        kept = "kept" if result.verification.error.score == accurate[1] else "not kept"
+        notes.append(
+            f"corrected against the {verify_model} model (defect correction, 2 solves): "
+            f"surface distance {accurate[0]:.2f} -> {accurate[1]:.2f} % of length in "
+            f"that model, {kept}"
+        )
+    elif len(accurate) == 1:
+        notes.append(
+            f"the {verify_model} model's correction could not be laid out: surface "
+            f"distance {accurate[0]:.2f} % of length in that model, uncorrected"
+        )
+    return notes

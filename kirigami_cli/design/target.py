@@ -68,6 +68,22 @@ class Target:
 
 
 @dataclass(frozen=True)
+class UnitSpec:
+    """One unit of a multi-unit sheet, in sheet coordinates.
+
+    Attributes
+    ----------
+    outline : ndarray, shape (n, 2)
+        Closed outline, first point not repeated (mm).
+    pop : int
+        Side its ribbons buckle to: +1 up (+z), -1 down, 0 left to the mechanics.
+    """
+
+    outline: np.ndarray = field(repr=False)
+    pop: int
+
+
+@dataclass(frozen=True)
 class PrecursorSpec:
     """A flat sheet given directly (the paper's basic precursors, or any outline).
 
@@ -75,11 +91,16 @@ class PrecursorSpec:
     ----------
     name : str
     outline : ndarray, shape (n, 2)
-        Closed outline in the X-Y plane, first point not repeated (mm).
+        Closed outline in the X-Y plane, first point not repeated (mm); of a
+        multi-unit sheet, the units' union.
     sheet : Sheet
+    units : tuple of UnitSpec
+        The units side by side along X, each with its own slit family; empty for
+        a sheet of one outline.
     """
 
     name: str
     description: str
     outline: np.ndarray = field(repr=False)
     sheet: Sheet
+    units: tuple[UnitSpec, ...] = ()

@@ -16,7 +16,7 @@ from typing import Any
 
 import numpy as np
 
-from kirigami_cli.design.target import PrecursorSpec, Sheet, Target
+from kirigami_cli.design.target import Sheet, Target
 from kirigami_cli.errors import InputError
 from kirigami_cli.geometry.curves import Arc, CubicBezier, Curve, Line, Polyline, Segment, chain
 from kirigami_cli.io.inputs import check_name, read_text
@@ -147,6 +147,8 @@ _KNOWN_KEYS = frozenset(
         "allowable_strain",
         "limit_strain",
         "precursor",
+        "units",
+        "pop",
         "reference",
         "eps_re",
         "source",
@@ -540,56 +542,3 @@ def _parse_target_data(path: Path, data: dict, overrides: dict | None) -> Target
                 sheet.pop("ribbon_count", None)
             sheet[key] = value
     return parse_target(data, base=path.parent, default_name=path.stem, source=str(path))
-
-
-def is_precursor_file(data: dict) -> bool:
-    """True for a TOML document that gives a flat sheet (``[precursor]``), not a target."""
-    return isinstance(data, dict) and "precursor" in data
-
-
-def parse_precursor(data: dict, *, base: Path, default_name: str) -> PrecursorSpec:
-    """Validate a ``[precursor]`` document: its outline as a closed curve or an upper half.
-
-    Raises
-    ------
-    InputError
-        Naming the first offending field.
-    """
-    from kirigami_cli.geometry.outline import close_upper_half
-
-    root = _Table(data, "")
-    name, description, samples = _header(root, default_name)
-    table = root.table("precursor")
-    curve = _curve(table, base)
-    table.finish()
-    pts = curve.sample(samples)
-    if curve.is_closed:
-        ring = pts[:-1]
-        _check_simple(ring, "precursor")
-    else:
-        pts = _graph_over_x(pts, "precursor", "half of the outline")
-        if pts[:, 1].min() < -JOIN_TOL or pts[:, 1].max() <= JOIN_TOL:
-            raise InputError(
-                "an open outline is the upper half (y >= 0, not all zero); or give a closed one",
-                field="precursor",
-            )
-        pts[:, 1] = np.maximum(pts[:, 1], 0.0)
-        ring = close_upper_half(pts)
-    sheet = _sheet(root.table("sheet"))
-    root.finish()
-    if float(np.ptp(ring[:, 0])) > MAX_SIZE:
-        raise InputError(f"the sheet is longer than {MAX_SIZE:g} mm", field="precursor")
-    return PrecursorSpec(name, description, ring, sheet)
-
-
-def load_document(path: str | Path, overrides: dict | None = None) -> Target | PrecursorSpec:
-    """Read a TOML file that is either a target or a ``[precursor]`` sheet."""
-    path = Path(path)
-    data = _read_toml(path)
-    if not is_precursor_file(data):
-        return _parse_target_data(path, data, overrides)
-    if overrides:
-        sheet = data.setdefault("sheet", {})
-        if isinstance(sheet, dict):
-            sheet.update({k: v for k, v in overrides.items() if v is not None})
-    return parse_precursor(data, base=path.parent, default_name=path.stem)

@@ -98,7 +98,8 @@ class ShellModel:
         plane, free to slide in it; default twice the boundary width) or depth of
         the clamp (``clamp``; default the boundary width), mm.
     pop : ndarray of {+1, -1}, optional
-        Side each ribbon pops to (+1 up, +z); default all up.
+        Side each ribbon pops to (+1 up, +z; -1 down; 0 no preference: the
+        neighbours and the mechanics decide); default all up.
     """
 
     def __init__(
@@ -162,8 +163,8 @@ class ShellModel:
         self._grip_dx[3 * right] = 0.5 * self.x_span
         n_r = len(self.mesh.centre_lines)
         sides = np.ones(n_r) if pop is None else np.asarray(pop, dtype=float)
-        if sides.shape != (n_r,) or not np.all(np.abs(sides) == 1):
-            raise ValueError(f"pop must hold +1 or -1 for each of the {n_r} ribbons")
+        if sides.shape != (n_r,) or not np.all(np.isin(sides, (-1.0, 0.0, 1.0))):
+            raise ValueError(f"pop must hold +1, -1 or 0 for each of the {n_r} ribbons")
         self.pop = sides
         self.load = self._imperfection()
         self.force_tol = 1e-9 * youngs_modulus * self.thickness * self.x_span

@@ -1,0 +1,116 @@
+"""Multi-unit sheets: units side by side along X, each with its own slit family.
+
+Each unit's slits are laid in its own outline by the single-sheet rules
+(:func:`~kirigami_cli.geometry.precursor.build_precursor`); the sheet is the
+units' union, whose neighbouring units share one boundary band. The material
+between the last slit of one unit and the first of the next is a ribbon of the
+sheet too (a wide one: the joint), attached to the band like the others.
+Coordinates in mm, X the stretch axis.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+from shapely.geometry import Polygon
+from shapely.ops import unary_union
+
+from kirigami_cli.geometry.precursor import Precursor, build_precursor
+
+__all__ = ["UnitLayout", "joined_outline", "lay_out_units"]
+
+
+def joined_outline(outlines: list[np.ndarray]) -> np.ndarray | None:
+    """The counter-clockwise outline (first point not repeated) of the union of
+    ``outlines`` (each (n, 2), mm), or None if they do not join into one piece."""
+    union = unary_union([Polygon(o).buffer(0) for o in outlines])
+    if union.geom_type != "Polygon" or len(union.interiors) > 0:
+        return None
+    ring = union.exterior
+    if not ring.is_ccw:
+        ring = ring.reverse()
+    return np.asarray(ring.coords)[:-1]
+
+
+@dataclass(frozen=True)
+class UnitLayout:
+    """A multi-unit sheet laid out.
+
+    Attributes
+    ----------
+    precursor : Precursor
+        The whole sheet: the union outline and every unit's slits.
+    unit_of_ribbon : ndarray of int, shape (r,)
+        The unit each ribbon of ``precursor.ribbons`` belongs to; -1 for a joint
+        (the ribbon between two units).
+    """
+
+    precursor: Precursor
+    unit_of_ribbon: np.ndarray = field(repr=False)
+
+    def ribbon_pop(self, unit_pop: list[int] | tuple[int, ...]) -> np.ndarray:
+        """Per ribbon, the side of its unit (+1 up, -1 down, 0 left to the
+        mechanics); 0 at the joints, which the neighbours' pops carry along."""
+        sides = np.asarray(unit_pop, dtype=np.int64)
+        return np.where(self.unit_of_ribbon >= 0, sides[self.unit_of_ribbon], 0)
+
+
+def lay_out_units(
+    outline: np.ndarray,
+    unit_outlines: list[np.ndarray],
+    *,
+    ribbon_width: float,
+    cut_width: float,
+    boundary_width: float,
+    min_slit_length: float | None = None,
+) -> UnitLayout:
+    """Lay each unit's slits in its own outline and join them into one sheet.
+
+    Parameters
+    ----------
+    outline : ndarray, shape (n, 2)
+        The sheet's outline (the units' union, :func:`joined_outline`), mm.
+    unit_outlines : list of ndarray, shape (k, 2)
+        Each unit's outline in sheet coordinates, left to right, mm.
+    ribbon_width, cut_width, boundary_width, min_slit_length : float
+        As for :func:`~kirigami_cli.geometry.precursor.build_precursor`.
+
+    Raises
+    ------
+    DesignError
+        If a unit has no room for two slits.
+    """
+    xs: list[float] = []
+    unit_of_slit: list[int] = []
+    for k, unit in enumerate(unit_outlines):
+        laid = build_precursor(
+            unit,
+            ribbon_width=ribbon_width,
+            cut_width=cut_width,
+            boundary_width=boundary_width,
+            min_slit_length=min_slit_length,
+        )
+        xs.extend(s.x for s in laid.slits)
+        unit_of_slit.extend([k] * len(laid.slits))
+    order = np.argsort(xs, kind="stable")
+    slit_x = np.asarray(xs)[order]
+    slit_unit = np.asarray(unit_of_slit)[order]
+    sheet = build_precursor(
+        outline,
+        ribbon_width=ribbon_width,
+        cut_width=cut_width,
+        boundary_width=boundary_width,
+        slit_x=slit_x,
+    )
+    if len(sheet.slits) != slit_x.size:
+        raise ValueError("a unit's slit does not cross the joined sheet's inner region")
+    by_x = {round(float(x), 9): int(u) for x, u in zip(slit_x, slit_unit, strict=True)}
+    units = []
+    slits = sheet.slits
+    for ribbon in sheet.ribbons:
+        left = max(s.x for s in slits if s.x < ribbon.x)
+        right = min(s.x for s in slits if s.x > ribbon.x)
+        a, b = by_x[round(left, 9)], by_x[round(right, 9)]
+        units.append(a if a == b else -1)
+    return UnitLayout(sheet, np.asarray(units, dtype=np.int64))

@@ -1,0 +1,115 @@
+"""``[precursor]`` files: a flat sheet given directly, one outline or a row of units.
+
+The format is described in docs/target-format.md, section "[precursor]".
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from kirigami_cli.design.target import PrecursorSpec, UnitSpec
+from kirigami_cli.errors import InputError
+from kirigami_cli.geometry.units import joined_outline
+from kirigami_cli.io.target_file import (
+    _check_simple,
+    _curve,
+    _graph_over_x,
+    _header,
+    _sheet,
+    _Table,
+)
+from kirigami_cli.limits import MAX_SIZE, MAX_UNITS
+from kirigami_cli.tolerances import JOIN_TOL
+
+__all__ = ["POP_SIDES", "is_precursor_file", "parse_precursor"]
+
+
+def is_precursor_file(data: dict) -> bool:
+    """True for a TOML document that gives a flat sheet (``[precursor]``), not a target."""
+    return isinstance(data, dict) and "precursor" in data
+
+
+def parse_precursor(data: dict, *, base: Path, default_name: str) -> PrecursorSpec:
+    """Validate a ``[precursor]`` document: its outline as a closed curve or an upper
+    half, or ``units``, a row of such outlines side by side along X.
+
+    Raises
+    ------
+    InputError
+        Naming the first offending field.
+    """
+    root = _Table(data, "")
+    name, description, samples = _header(root, default_name)
+    table = root.table("precursor")
+    sheet = _sheet(root.table("sheet"))
+    units: tuple[UnitSpec, ...] = ()
+    if table.has("units"):
+        units = _units(table, base, samples, sheet.boundary_width)
+        ring = joined_outline([u.outline for u in units])
+        if ring is None:
+            raise InputError(
+                "neighbouring units must share an edge (each unit's left end overlaps "
+                "the previous one's right end by the boundary width): these do not join "
+                "into one sheet",
+                field="precursor.units",
+            )
+    else:
+        ring = _outline_ring(table, base, samples)
+    table.finish()
+    root.finish()
+    if float(np.ptp(ring[:, 0])) > MAX_SIZE:
+        raise InputError(f"the sheet is longer than {MAX_SIZE:g} mm", field="precursor")
+    return PrecursorSpec(name, description, ring, sheet, units)
+
+
+#: ``pop`` of a unit: the side its ribbons buckle to (0: left to the mechanics).
+POP_SIDES = {"up": 1, "down": -1, "auto": 0}
+
+
+def _units(table: _Table, base: Path, samples: int, boundary_width: float):
+    """The units of a multi-unit sheet, each placed so that its left end overlaps the
+    previous unit's right end by one boundary width: the two bands become one."""
+    raw = table.raw("units")
+    if not isinstance(raw, list) or not raw:
+        raise InputError("must be a non-empty array of units", field=f"{table.path}.units")
+    if len(raw) > MAX_UNITS:
+        raise InputError(f"at most {MAX_UNITS} units", field=f"{table.path}.units")
+    units = []
+    right_end = None
+    for i, item in enumerate(raw):
+        unit = _Table(item, f"{table.path}.units[{i}]")
+        ring = _outline_ring(unit, base, samples)
+        pop = unit.string("pop", "up")
+        if pop not in POP_SIDES:
+            raise InputError(
+                f"must be one of {', '.join(POP_SIDES)}, not '{pop}'", field=unit._name("pop")
+            )
+        unit.finish()
+        if right_end is not None:
+            ring = ring + np.array([right_end - boundary_width - ring[:, 0].min(), 0.0])
+        right_end = float(ring[:, 0].max())
+        units.append(UnitSpec(ring, POP_SIDES[pop]))
+    return tuple(units)
+
+
+def _outline_ring(table: _Table, base: Path, samples: int) -> np.ndarray:
+    """A table's ``segments`` as a closed ring, first point not repeated: a closed
+    curve as it is, an upper half (y >= 0) mirrored about y = 0."""
+    from kirigami_cli.geometry.outline import close_upper_half
+
+    curve = _curve(table, base)
+    pts = curve.sample(samples)
+    if curve.is_closed:
+        ring = pts[:-1]
+        _check_simple(ring, table.path)
+        return ring
+    pts = _graph_over_x(pts, table.path, "half of the outline")
+    if pts[:, 1].min() < -JOIN_TOL or pts[:, 1].max() <= JOIN_TOL:
+        raise InputError(
+            "an open outline is the upper half (y >= 0, not all zero); or give a closed one",
+            field=table.path,
+        )
+    pts[:, 1] = np.maximum(pts[:, 1], 0.0)
+    return close_upper_half(pts)
