@@ -315,3 +315,15 @@ def test_the_planar_models_refuse_a_sheet_that_sets_ribbons_down(model):
         "model: this sheet sets ribbons to pop down or leaves them to the mechanics, and "
         f"the {model} model pops every ribbon up: use --model shell"
     )
+
+
+def test_the_wave_pops_up_down_up_as_its_units_are_set():
+    """The bundled wave at eps = 0.2 in the 3D model (about 15 s): every ribbon of
+    a unit on its unit's side, so the three units alternate."""
+    run = run_prediction(WAVE, [0.2], model="shell")
+    pop = np.asarray(run.source.pop)
+    apex_z = run.last.apex[:, 2]
+    set_side = pop != 0
+    np.testing.assert_array_equal(np.sign(apex_z[set_side]), pop[set_side])
+    # each unit's apexes are millimetres from the grip plane, not a rounding hair
+    assert np.min(np.abs(apex_z[set_side])) > 3.0

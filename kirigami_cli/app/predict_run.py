@@ -286,6 +286,8 @@ def _shell_sweep(src: Source, strains, refinement, grip, grip_size) -> list:
         grip=grip,
         grip_size=grip_size,
         pop=None if src.pop is None else np.asarray(src.pop),
+        # a side set against the neighbours' holds only if pressed there first
+        press=not src.all_up,
     )
     return [shell_prediction(model, model.solve(eps)) for eps in strains]
 

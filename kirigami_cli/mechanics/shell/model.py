@@ -8,7 +8,12 @@ move apart along X; the strain is followed from 0 by continuation with a tangent
 predictor, each step solved by Newton to a stable equilibrium
 (:mod:`~kirigami_cli.mechanics.shell.solver`). A small out-of-plane load on each
 ribbon (a thousandth of its Euler load) picks the side it pops to: up (+z) by
-default, or as set per ribbon.
+default, or as set per ribbon. That small push does not hold a ribbon against
+neighbours that pop the other way (a unit of a multi-unit sheet set down between
+units set up is carried up with them), so with ``press`` the sheet is stretched
+with each ribbon pressed to its side by ``PRESS`` of its Euler load, as an
+experimenter presses a region by hand, and the press is released at each strain
+asked for (in steps, at fixed grips) before the state is reported.
 
 Units: mm, MPa, N, N*mm.
 """
@@ -47,6 +52,11 @@ BUMP = 0.01
 
 #: Imperfection load on a ribbon as a share of its Euler load.
 IMPERFECTION = 1e-3
+
+#: Press on a ribbon set to a side, as a share of its Euler load (``press``), and
+#: the shares of it the release steps down through to IMPERFECTION.
+PRESS = 1.0
+RELEASE = (0.3, 0.1, 0.03, 0.01)
 
 
 @dataclass(frozen=True, eq=False)
@@ -100,6 +110,9 @@ class ShellModel:
     pop : ndarray of {+1, -1}, optional
         Side each ribbon pops to (+1 up, +z; -1 down; 0 no preference: the
         neighbours and the mechanics decide); default all up.
+    press : bool
+        Stretch with the ribbons pressed to their sides (``PRESS`` of their Euler
+        load) and release the press at each strain asked for (see above).
     """
 
     def __init__(
@@ -113,6 +126,7 @@ class ShellModel:
         grip: str = "point",
         grip_size: float | None = None,
         pop: np.ndarray | None = None,
+        press: bool = False,
     ):
         check_positive_number(youngs_modulus, "youngs_modulus")
         check_positive_number(thickness, "thickness")
@@ -166,14 +180,16 @@ class ShellModel:
         if sides.shape != (n_r,) or not np.all(np.isin(sides, (-1.0, 0.0, 1.0))):
             raise ValueError(f"pop must hold +1, -1 or 0 for each of the {n_r} ribbons")
         self.pop = sides
-        self.load = self._imperfection()
+        self.press = bool(press)
+        self.load = self._imperfection(PRESS if self.press else IMPERFECTION)
         self.force_tol = 1e-9 * youngs_modulus * self.thickness * self.x_span
         self.states: list[ShellState] = [ShellState(0.0, self._bumped(), 0.0, 0)]
 
     # -- set-up -----------------------------------------------------------------
 
-    def _imperfection(self):
-        """Out-of-plane load (N) on each ribbon: IMPERFECTION of its Euler load."""
+    def _imperfection(self, share_of_euler: float = IMPERFECTION):
+        """Out-of-plane load (N) on each ribbon: ``share_of_euler`` of its Euler load
+        (default IMPERFECTION), to its side."""
         load = np.zeros(self.energy.size)
         tri = self.mesh.triangles
         d = self.energy.bending_stiffness
@@ -183,7 +199,7 @@ class ShellModel:
                 continue
             euler = np.pi**2 * d * ribbon.width / ribbon.length**2
             area = self.energy.area[mine]
-            share = IMPERFECTION * euler * self.pop[r] * area / area.sum() / 3.0
+            share = share_of_euler * euler * self.pop[r] * area / area.sum() / 3.0
             np.add.at(load, 3 * tri[mine].ravel() + 2, np.repeat(share, 3))
         return load
 
@@ -248,7 +264,35 @@ class ShellModel:
                     raise DesignError(
                         f"the 3D model could not follow the sheet past eps = {state.strain:.4f}"
                     ) from None
-        return state
+        return self._released(state) if self.press else state
+
+    def _released(self, state: ShellState) -> ShellState:
+        """``state`` (pressed) with the press lifted step by step to the imperfection
+        load, the grips held; the pressed state stays the continuation's."""
+        pressed = self.load
+        u, iterations = state.u, 0
+        try:
+            for share in [PRESS * r for r in RELEASE] + [IMPERFECTION]:
+                self.load = self._imperfection(share)
+                res = minimize(
+                    self.total_energy,
+                    self._gradient,
+                    self.energy.hessian,
+                    u,
+                    self.free,
+                    tol=self.force_tol,
+                    max_iter=SNAP_ITERATIONS,
+                    step_size=0.1 * self.precursor.ribbon_width,
+                    block=self._block,
+                )
+                u, iterations = res.u, iterations + res.iterations
+            return ShellState(state.strain, u, self.reaction(u), iterations, None)
+        except ConvergenceError as exc:
+            raise DesignError(
+                f"the 3D model could not release the press at eps = {state.strain:.4f}"
+            ) from exc
+        finally:
+            self.load = pressed
 
     def _step(self, state: ShellState, strain: float, max_iter: int) -> ShellState:
         e = self.energy
