@@ -327,3 +327,31 @@ def test_the_wave_pops_up_down_up_as_its_units_are_set():
     np.testing.assert_array_equal(np.sign(apex_z[set_side]), pop[set_side])
     # each unit's apexes are millimetres from the grip plane, not a rounding hair
     assert np.min(np.abs(apex_z[set_side])) > 3.0
+
+
+def test_a_multi_unit_report_gives_predict_the_units_sides(tmp_path, cli):
+    """Designed, then read back from its report and cut file: the same sides."""
+    assert cli("design", WAVE, "-o", tmp_path, "-q").code == 0
+    from_report = load_source(tmp_path / "wave.json")
+    assert from_report.pop == load_source(WAVE).pop
+    with pytest.raises(InputError, match=r"^strain: a \[precursor\] sheet has no design strain"):
+        run_prediction(tmp_path / "wave.json", None, model="shell")
+
+
+@pytest.mark.parametrize(
+    "units, message",
+    [
+        ("{}", r"^wave.json: units: must be a list, not dict$"),
+        ('[{"pop": "sideways", "ribbons": []}]', r"^wave.json: units\[0\]: must give pop"),
+        ('[{"pop": "up", "ribbons": [99]}]', r"^wave.json: units\[0\]: ribbons must be indices"),
+        ('[{"pop": "up", "ribbons": [true]}]', r"^wave.json: units\[0\]: ribbons must be indices"),
+    ],
+)
+def test_a_reports_units_are_checked_where_they_enter(tmp_path, cli, units, message):
+    assert cli("design", WAVE, "-o", tmp_path, "-q").code == 0
+    path = tmp_path / "wave.json"
+    report = json.loads(path.read_text())
+    report["units"] = json.loads(units)
+    path.write_text(json.dumps(report))
+    with pytest.raises(InputError, match=message):
+        load_source(path)

@@ -331,7 +331,8 @@ def run_prediction(
     )
     if strains is None:
         if src.design_strain is None:
-            raise InputError("a DXF has no design strain: give one", field="strain")
+            what = "a DXF" if str(path).lower().endswith(".dxf") else "a [precursor] sheet"
+            raise InputError(f"{what} has no design strain: give one", field="strain")
         strains = [src.design_strain]
     chosen = model
     if model == "auto":

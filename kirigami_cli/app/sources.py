@@ -176,7 +176,9 @@ def _from_report(path: Path, overrides: dict, material, thickness) -> Source:
         raise InputError(f"{path.name} is not a kirigami design report (not a JSON object)")
     try:
         sheet = report["sheet"]
-        eps = float(report["eps_re"])
+        # a flat sheet's report ([precursor] file) has no design strain
+        flat = report.get("kind") == "precursor"
+        eps = None if flat else float(report["eps_re"])
         # a preset's strain limits where the report names one (a report gives none)
         preset = PRESETS.get(str(sheet["material"]).upper())
         mat = Material(
@@ -196,10 +198,9 @@ def _from_report(path: Path, overrides: dict, material, thickness) -> Source:
         raise InputError(f"{path.name} is not a kirigami design report (missing {exc})") from None
     # The report names the output files of predict: validate it like a target's name.
     name = check_name(report.get("name", path.stem), field="name", source=path.name)
-    values: dict[str, float | None] = {
-        "eps_re": eps,
-        **{f"sheet.{k}": v for k, v in widths.items()},
-    }
+    values: dict[str, float | None] = {f"sheet.{k}": v for k, v in widths.items()}
+    if eps is not None:
+        values["eps_re"] = eps
     values["sheet.thickness_mm"] = mat.default_thickness
     values["sheet.youngs_modulus_mpa"] = mat.youngs_modulus
     for key, value in values.items():
@@ -217,7 +218,32 @@ def _from_report(path: Path, overrides: dict, material, thickness) -> Source:
     precursor = read_precursor_dxf(dxf, **widths)
     sheet_thickness = thickness or mat.default_thickness
     assert sheet_thickness is not None  # the report's material, or a preset: both have one
-    return Source(name, precursor, mat, sheet_thickness, design_strain=eps)
+    pop = _report_pop(report, path, len(precursor.ribbons)) if "units" in report else None
+    return Source(name, precursor, mat, sheet_thickness, design_strain=eps, pop=pop)
+
+
+def _report_pop(report: dict, path: Path, ribbons: int) -> tuple[int, ...]:
+    """Per ribbon, the side the report's ``units`` set (0 where none: the joints)."""
+    from kirigami_cli.io.precursor_file import POP_SIDES
+
+    units = report["units"]
+    sides = [0] * ribbons
+    if not isinstance(units, list):
+        raise InputError(f"must be a list, not {type(units).__name__}", field=f"{path.name}: units")
+    for k, unit in enumerate(units):
+        where = f"{path.name}: units[{k}]"
+        if not isinstance(unit, dict) or unit.get("pop") not in POP_SIDES:
+            raise InputError("must give pop (up, down or auto) and ribbons", field=where)
+        members = unit.get("ribbons")
+        if not isinstance(members, list) or not all(
+            type(r) is int and 0 <= r < ribbons for r in members
+        ):
+            raise InputError(
+                f"ribbons must be indices of the cut file's {ribbons} ribbons", field=where
+            )
+        for r in members:
+            sides[r] = POP_SIDES[unit["pop"]]
+    return tuple(sides)
 
 
 def _check_listed(report: dict, path: Path, dxf: Path) -> None:

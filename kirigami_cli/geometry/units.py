@@ -30,7 +30,10 @@ def joined_outline(outlines: list[np.ndarray]) -> np.ndarray | None:
     ring = union.exterior
     if not ring.is_ccw:
         ring = ring.reverse()
-    return np.asarray(ring.coords)[:-1]
+    pts = np.asarray(ring.coords)[:-1]
+    # the union repeats a vertex where two units' outlines meet
+    keep = np.any(pts != np.roll(pts, 1, axis=0), axis=1)
+    return pts[keep]
 
 
 @dataclass(frozen=True)
