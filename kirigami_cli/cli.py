@@ -80,25 +80,41 @@ _output_dir = click.option(
 )
 
 
-def _sheet_options(command):
-    """The sheet overrides ``design`` and ``predict`` share (a DXF infers the widths)."""
-    for option in reversed(
-        [
-            click.option("--thickness", type=float, help="Sheet thickness in mm."),
-            click.option("--material", help="Material preset (PET, PDMS)."),
-            click.option(
-                "--ribbon-width", type=float, help="Ribbon width in mm (a DXF's is inferred)."
-            ),
-            click.option("--cut-width", type=float, help="Slit width in mm."),
-            click.option(
-                "--boundary-width",
-                type=float,
-                help="Boundary ribbon width in mm (a DXF's is inferred).",
-            ),
-        ]
-    ):
-        command = option(command)
-    return command
+def _sheet_options(source: str, material_source: str):
+    """The sheet overrides ``design`` and ``predict`` share; ``source`` says where a
+    width comes from when the option is not given, ``material_source`` the material
+    and thickness."""
+
+    def apply(command):
+        for option in reversed(
+            [
+                click.option(
+                    "--thickness",
+                    type=float,
+                    help=f"Sheet thickness in mm (default: {material_source}, else the "
+                    "material's).",
+                ),
+                click.option(
+                    "--material",
+                    help=f"Material preset: PET or PDMS (default: {material_source}, else PET).",
+                ),
+                click.option(
+                    "--ribbon-width", type=float, help=f"Ribbon width in mm (default: {source})."
+                ),
+                click.option(
+                    "--cut-width", type=float, help=f"Slit width in mm (default: {source})."
+                ),
+                click.option(
+                    "--boundary-width",
+                    type=float,
+                    help=f"Boundary ribbon width in mm (default: {source}).",
+                ),
+            ]
+        ):
+            command = option(command)
+        return command
+
+    return apply
 
 
 class _Group(click.Group):
@@ -205,7 +221,7 @@ _SHEET_KEYS = (
     help="Comma-separated outputs: dxf, svg, json (report), png (preview).",
 )
 @click.option("--preview", is_flag=True, help="Also write a PNG preview (same as adding png).")
-@_sheet_options
+@_sheet_options("the file's [sheet] table", "the file's [sheet] table")
 @click.option("--ribbon-count", type=int, help="Number of ribbons (instead of a width).")
 @click.option(
     "--min-slit-length",
@@ -375,7 +391,10 @@ def _strains(value: str) -> list[float]:
     show_default=True,
     help="Comma-separated outputs: ply, obj, stl (surface mesh), csv (profiles), png, json.",
 )
-@_sheet_options
+@_sheet_options(
+    "the target's [sheet] table or the report; inferred from a DXF",
+    "the target's [sheet] table or the report",
+)
 @click.option(
     "--boundary-samples",
     type=int,

@@ -2,6 +2,7 @@
 the installed command as a user runs it (start-up, a whole design, byte-identical
 files across processes)."""
 
+import json
 import subprocess
 
 import click
@@ -26,6 +27,22 @@ def test_version_and_help(kirigami_exe):
     out = run(kirigami_exe, "design", "--help")
     assert out.returncode == 0
     assert "Example:" in out.stdout and "kirigami design designs/droplet.toml" in out.stdout
+
+
+def test_each_commands_help_says_where_its_sheet_defaults_come_from(cli):
+    """design takes no DXF, so its help does not talk of one; both show where the
+    thickness and the material come from when not given."""
+    design = " ".join(cli("design", "--help").stdout.split())
+    predict = " ".join(cli("predict", "--help").stdout.split())
+    assert "DXF" not in design.split("Options:")[1].split("--ribbon-count")[0]
+    assert (
+        "Sheet thickness in mm (default: the file's [sheet] table, else the material's)." in design
+    )
+    assert "Material preset: PET or PDMS (default: the file's [sheet] table, else PET)." in design
+    assert (
+        "Ribbon width in mm (default: the target's [sheet] table or the report; inferred from a DXF)."
+        in predict
+    )
 
 
 def test_design_writes_files_and_prints_eps_re_first(kirigami_exe, tmp_path):
@@ -171,4 +188,18 @@ def test_the_forward_model_uses_the_shared_resolution():
 
     assert inspect.signature(forward.predict).parameters["boundary_samples"].default == (
         defaults.BOUNDARY_SAMPLES
+    )
+
+
+def test_with_grip_tabs_the_summary_and_report_give_the_cut_parts_length(cli, tmp_path):
+    """The laser cuts the sheet plus its tabs: both lengths are reported."""
+    out = cli("design", DESIGNS / "droplet.toml", "--grip-tabs", "15", "-o", tmp_path)
+    assert out.code == 0
+    report = json.loads((tmp_path / "droplet.json").read_text())
+    sheet, tabs = report["sheet"], report["grip_tabs"]
+    assert sheet["width_with_tabs_mm"] == tabs["tab_ends_mm"]["flat"]
+    assert sheet["width_with_tabs_mm"] == pytest.approx(sheet["width_mm"] + 2 * 15.0)
+    line = out.stdout.splitlines()[2]
+    assert line.startswith(
+        f"  sheet {sheet['width_mm']:.2f} ({sheet['width_with_tabs_mm']:.2f} with grip tabs) x "
     )

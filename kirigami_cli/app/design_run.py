@@ -180,6 +180,8 @@ class DesignRun:
         out = dict(self.design.report, warnings=list(self.warnings))
         if self.grips is not None:
             out["grip_tabs"] = self.grips.as_dict()
+            # the part the laser cuts is longer than the designed sheet by its tabs
+            out["sheet"] = dict(out["sheet"], width_with_tabs_mm=self.grips.tab_ends[0])
         return out
 
     def title(self) -> str:
@@ -223,6 +225,12 @@ class DesignRun:
             out[directory / f"{self.name}.json"] = report_json(report)
         return out
 
+    def _with_tabs(self) -> str:
+        """`` (81.99 with grip tabs)`` after the sheet's width, where it has tabs."""
+        if self.grips is None:
+            return ""
+        return f" ({self.grips.tab_ends[0]:.2f} with grip tabs)"
+
     def summary(self) -> str:
         """What was designed, in a few lines (without the files written)."""
         d = self.design
@@ -257,7 +265,7 @@ class DesignRun:
             f"{flat:.2f} -> {stretched:.2f} mm{ref_text})",
             f"  eta_x = {mp.eta_x:.4f}, eta_y = {mp.eta_y:.4f}, m = {mp.m:.4f}, "
             f"h/c = {mp.apex_to_chord:.4f} ({fit_text})",
-            f"  sheet {width:.2f} x {height:.2f} mm, {counts} "
+            f"  sheet {width:.2f}{self._with_tabs()} x {height:.2f} mm, {counts} "
             f"{min(lengths):.2f}-{max(lengths):.2f} mm long, {cut}",
         ]
         if d.bending is not None:
