@@ -18,6 +18,7 @@ from conftest import DESIGNS, run_cli
 from ezdxf import bbox
 from shapely.geometry import LineString, Polygon
 
+from kirigami_cli.defaults import SVG_MARGIN
 from kirigami_cli.io.export import checksums
 
 GOLDEN = Path(__file__).parent / "golden"
@@ -49,11 +50,17 @@ def test_dxf_reads_back_in_mm_with_a_closed_outline_and_the_reported_slits(built
     order = [e.dxf.layer for e in msp if e.dxf.layer in ("CUT_INNER", "CUT_OUTER")]
     assert order.index("CUT_OUTER") == len(order) - 1, "slits must be cut before the outline"
     box = bbox.extents(outer)
+    dx, dy = report["cut_files"]["offset_mm"]
     np.testing.assert_allclose(
         [box.extmin.x, box.extmin.y, box.extmax.x, box.extmax.y],
-        report["sheet"]["bounds_mm"],
+        np.array(report["sheet"]["bounds_mm"]) + [dx, dy, dx, dy],
         atol=1e-5,
     )
+    # the drawing starts at the margin in the positive quadrant, as laser software expects
+    whole = bbox.extents(msp)
+    assert (whole.extmin.x, whole.extmin.y) == pytest.approx((SVG_MARGIN, SVG_MARGIN), abs=1e-6)
+    assert doc.header["$EXTMIN"][:2] == pytest.approx((SVG_MARGIN, SVG_MARGIN), abs=1e-6)
+    assert report["cut_files"]["grip_axis_mm"]["y"] == dy
     assert box.size.x == pytest.approx(report["sheet"]["width_mm"], abs=1e-5)
     outline = Polygon([(p[0], p[1]) for p in outer[0].get_points("xy")])
     assert outline.is_valid
@@ -84,6 +91,14 @@ def test_svg_reads_back_in_mm_with_matching_viewbox_and_slit_count(built, name):
     # the sheet plus the 1 mm margin on each side fills the viewBox
     assert vb[2] == pytest.approx(report["sheet"]["width_mm"] + 2.0, abs=1e-5)
     assert vb[3] == pytest.approx(report["sheet"]["height_mm"] + 2.0, abs=1e-5)
+    # the outline starts at the margin from the left and top edges, as in the DXF
+    (outline,) = list(groups["CUT_OUTER"])
+    pts = np.array([p.split(",") for p in outline.get("points").split()], dtype=float)
+    assert pts[:, 0].min() == pytest.approx(SVG_MARGIN, abs=1e-6)
+    assert pts[:, 1].min() == pytest.approx(SVG_MARGIN, abs=1e-6)
+    # and its grip axis is the report's, measured down from the top edge
+    axis_y = report["cut_files"]["grip_axis_mm"]["y"]
+    assert vb[3] - axis_y == pytest.approx(0.5 * (pts[:, 1].min() + pts[:, 1].max()), abs=1e-6)
 
 
 @pytest.mark.parametrize("name", NAMES)

@@ -157,6 +157,20 @@ def test_not_a_report_is_refused(report_copy, text, message):
         load_source(path)
 
 
+def _on_page(report: dict) -> np.ndarray:
+    """The report's sheet bounds where the cut file draws them (mm)."""
+    dx, dy = report["cut_files"]["offset_mm"]
+    return np.array(report["sheet"]["bounds_mm"]) + [dx, dy, dx, dy]
+
+
+def test_a_report_with_a_bad_page_offset_is_refused(report_copy):
+    path, _, report = report_copy
+    report["cut_files"]["offset_mm"] = [1.0]
+    path.write_text(json.dumps(report))
+    with pytest.raises(InputError, match=r"^vase\.json: cut_files\.offset_mm: must be \[dx, dy\]"):
+        load_source(path)
+
+
 def test_bare_dxf_gets_the_default_material_and_no_strain(report_copy):
     _, dxf, report = report_copy
     bare = dxf.with_name("cut-sheet.dxf")
@@ -167,7 +181,8 @@ def test_bare_dxf_gets_the_default_material_and_no_strain(report_copy):
     assert src.design_strain is None and src.target is None
     assert src.units.name == "mm" and src.units.mm_per_unit == 1.0 and src.warnings == ()
     assert len(src.precursor.slits) == report["slit_count"]
-    np.testing.assert_allclose(src.precursor.bounds, report["sheet"]["bounds_mm"], atol=1e-5)
+    # a bare DXF is read where it is drawn: on the page, the report's offset away
+    np.testing.assert_allclose(src.precursor.bounds, _on_page(report), atol=1e-5)
     # widths inferred from the drawing; line slits have no width, so the ribbon is the pitch
     assert src.precursor.ribbon_width == pytest.approx(1.7, rel=1e-9)
     assert src.precursor.boundary_width == pytest.approx(1.5, rel=1e-6)
@@ -183,9 +198,7 @@ def test_bare_dxf_in_other_units_is_scaled(report_copy):
     _, dxf, report = report_copy
     src = load_source(dxf, dxf_units="cm")
     assert src.units.name == "cm" and src.units.given is not None
-    np.testing.assert_allclose(
-        src.precursor.bounds, 10.0 * np.array(report["sheet"]["bounds_mm"]), atol=1e-4
-    )
+    np.testing.assert_allclose(src.precursor.bounds, 10.0 * _on_page(report), atol=1e-4)
 
 
 def test_other_file_types_are_refused(tmp_path):

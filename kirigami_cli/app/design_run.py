@@ -23,6 +23,7 @@ from kirigami_cli.defaults import (
     SLIT_STYLE,
     SLIT_STYLES,
     STROKE_WIDTH,
+    SVG_MARGIN,
     TOLERANCE,
     VERIFY_MODEL,
     VERIFY_MODELS,
@@ -156,6 +157,9 @@ class DesignRun:
         material beside a tapering end).
     grips : GripDistances or None
         Grip-to-grip distances, with grip tabs on a target's design.
+    page_offset : tuple of float
+        Where the sheet sits in the cut files: its point ``(x, y)`` is at
+        ``(x + dx, y + dy)`` (mm), the layout's lower-left corner at the margin.
     """
 
     design: Design
@@ -163,6 +167,7 @@ class DesignRun:
     options: DesignOptions = field(repr=False, default_factory=DesignOptions)
     fabrication_warnings: tuple[str, ...] = ()
     grips: GripDistances | None = field(default=None, repr=False)
+    page_offset: tuple[float, float] = (0.0, 0.0)
 
     @property
     def name(self) -> str:
@@ -182,6 +187,15 @@ class DesignRun:
             out["grip_tabs"] = self.grips.as_dict()
             # the part the laser cuts is longer than the designed sheet by its tabs
             out["sheet"] = dict(out["sheet"], width_with_tabs_mm=self.grips.tab_ends[0])
+        dx, dy = self.page_offset
+        x0, _, x1, _ = self.design.precursor.bounds
+        out["cut_files"] = {
+            "offset_mm": [dx, dy],
+            "note": "the cut files start at the margin in the positive quadrant: a point "
+            "(x, y) of this report is at (x + dx, y + dy) in the DXF; the SVG has the same "
+            "x and measures y downwards from its top edge",
+            "grip_axis_mm": {"y": dy, "x_from": x0 + dx, "x_to": x1 + dx},
+        }
         return out
 
     def title(self) -> str:
@@ -348,4 +362,5 @@ def run_design(
     grips = None
     if fab.grip_tabs is not None and design.mapping is not None:
         grips = grip_distances(design.precursor, design.mapping.eps_re, fab.grip_tabs)
-    return DesignRun(design, layout, opts, tuple(warnings), grips)
+    page, offset = layout.on_page(SVG_MARGIN)
+    return DesignRun(design, page, opts, tuple(warnings), grips, offset)

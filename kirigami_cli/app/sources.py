@@ -215,11 +215,33 @@ def _from_report(path: Path, overrides: dict, material, thickness) -> Source:
     if not dxf.exists():
         raise InputError(f"the report's cut file {dxf.name} is missing beside it")
     _check_listed(report, path, dxf)
-    precursor = read_precursor_dxf(dxf, **widths)
+    precursor = _in_design_frame(read_precursor_dxf(dxf, **widths), report, path)
     sheet_thickness = thickness or mat.default_thickness
     assert sheet_thickness is not None  # the report's material, or a preset: both have one
     pop = _report_pop(report, path, len(precursor.ribbons)) if "units" in report else None
     return Source(name, precursor, mat, sheet_thickness, design_strain=eps, pop=pop)
+
+
+def _in_design_frame(precursor: Precursor, report: dict, path: Path) -> Precursor:
+    """The sheet read from the cut file moved back to the report's coordinates (the
+    cut files sit in the positive quadrant, ``cut_files.offset_mm`` away)."""
+    from dataclasses import replace
+
+    from kirigami_cli.geometry.precursor import Slit
+
+    files = report.get("cut_files")
+    if files is None:
+        return precursor
+    where = f"{path.name}: cut_files.offset_mm"
+    offset = files.get("offset_mm") if isinstance(files, dict) else None
+    if not isinstance(offset, list) or len(offset) != 2:
+        raise InputError("must be [dx, dy] in mm", field=where)
+    dx, dy = (check_number(v, where, positive=False) for v in offset)
+    return replace(
+        precursor,
+        outline=precursor.outline - [dx, dy],
+        slits=tuple(Slit(s.index, s.x - dx, s.y_start - dy, s.y_end - dy) for s in precursor.slits),
+    )
 
 
 def _report_pop(report: dict, path: Path, ribbons: int) -> tuple[int, ...]:

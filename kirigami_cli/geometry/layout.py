@@ -40,7 +40,7 @@ Conventions
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 import shapely
@@ -298,6 +298,26 @@ class CutLayout:
             lx0, ly0, lx1, ly1 = label.bounds
             x0, y0, x1, y1 = min(x0, lx0), min(y0, ly0), max(x1, lx1), max(y1, ly1)
         return x0, y0, x1, y1
+
+    def translated(self, dx: float, dy: float) -> CutLayout:
+        """The same job moved by ``(dx, dy)`` (mm)."""
+        shift = np.array([dx, dy])
+        ops = tuple(
+            replace(op, paths=tuple(replace(p, points=_round(p.points + shift)) for p in op.paths))
+            for op in self.operations
+        )
+        labels = tuple(
+            replace(lb, position=tuple(_round(np.add(lb.position, shift)))) for lb in self.labels
+        )
+        return CutLayout(ops, labels)
+
+    def on_page(self, margin: float) -> tuple[CutLayout, tuple[float, float]]:
+        """The job moved into the positive quadrant, its :attr:`extent` starting at
+        ``(margin, margin)``, as laser software expects; and the move ``(dx, dy)``
+        (mm): a point ``(x, y)`` of the sheet is at ``(x + dx, y + dy)`` on the page."""
+        x0, y0, _, _ = self.extent
+        dx, dy = round(margin - x0, OUTPUT_DECIMALS), round(margin - y0, OUTPUT_DECIMALS)
+        return self.translated(dx, dy), (dx, dy)
 
     def operation(self, name: str) -> Operation:
         """The operation called ``name``; KeyError if there is none."""
