@@ -206,3 +206,77 @@ def test_other_file_types_are_refused(tmp_path):
     path.write_text("solid x\nendsolid x\n")
     with pytest.raises(InputError, match=r"^cannot analyse 'shape\.stl': give a target"):
         load_source(path)
+
+
+# ------------------------------------------- predict reads every file design writes
+
+FABRICATION = {
+    "grip tabs": ["--grip-tabs", "15"],
+    "reference square": ["--reference-square", "10"],
+    "slots": ["--slit-style", "slot"],
+    "rounded slots": ["--slit-style", "slot", "--rounded-ends"],
+    "kerf": ["--kerf", "0.1"],
+}
+COMBINATIONS = [
+    (),
+    *((k,) for k in FABRICATION),
+    ("grip tabs", "reference square"),
+    ("grip tabs", "rounded slots", "kerf"),
+    ("reference square", "slots", "kerf"),
+    tuple(k for k in FABRICATION if k != "slots"),
+]
+
+
+@pytest.fixture(scope="module")
+def droplet_slits():
+    return [s.x for s in load_source(DESIGNS / "droplet.toml").precursor.slits]
+
+
+@pytest.mark.parametrize("combination", COMBINATIONS, ids=lambda c: "+".join(c) or "plain")
+def test_predict_reads_the_cut_file_of_every_fabrication_option(
+    tmp_path, combination, droplet_slits
+):
+    args = [a for k in combination for a in FABRICATION[k]]
+    done = run_cli("design", DESIGNS / "droplet.toml", *args, "--no-verify", "-o", tmp_path, "-q")
+    assert done.code == 0, done.stderr
+    report = json.loads((tmp_path / "droplet.json").read_text())
+    # through its report: the designed sheet, in the report's coordinates
+    src = load_source(tmp_path / "droplet.json")
+    assert len(src.precursor.slits) == report["slit_count"]
+    np.testing.assert_allclose([s.x for s in src.precursor.slits], droplet_slits, atol=1e-5)
+    x0, _, x1, _ = src.precursor.bounds
+    assert (x0, x1) == pytest.approx(
+        (report["sheet"]["bounds_mm"][0], report["sheet"]["bounds_mm"][2]), abs=1e-5
+    )
+    # as a bare DXF: the same slits where the file draws them, what is no slit named
+    bare = load_source(tmp_path / "droplet.dxf")
+    dx = report["cut_files"]["offset_mm"][0]
+    np.testing.assert_allclose(
+        [s.x for s in bare.precursor.slits], np.add(droplet_slits, dx), atol=1e-5
+    )
+    ignored = [w for w in bare.warnings if w.startswith("ignored ")]
+    expect = 0
+    if "reference square" in combination:
+        expect += 1
+        assert any(w.endswith("lies apart from the sheet (no slit)") for w in ignored)
+    if "grip tabs" in combination:
+        expect += 2  # one pin hole per tab
+        assert sum(w.endswith("beyond every slit (no slit)") for w in ignored) == 2
+    assert len(ignored) == expect
+
+
+def test_a_hole_among_the_slits_is_still_refused(tmp_path):
+    """Only holes beyond every slit are passed over: one among them is a shape the
+    models do not know."""
+    import ezdxf
+
+    doc = ezdxf.new("R2000")
+    msp = doc.modelspace()
+    msp.add_lwpolyline([(0, 0), (40, 0), (40, 20), (0, 20)], close=True)
+    for x in (10.0, 12.0, 28.0, 30.0):
+        msp.add_line((x, 3), (x, 17))
+    msp.add_circle((20, 10), 2.0)
+    path = tmp_path / "holed.dxf"
+    doc.saveas(path)
+    with pytest.raises(InputError, match=r"is a closed shape inside the sheet that is not a thin"):
+        load_source(path)

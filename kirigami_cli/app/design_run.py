@@ -195,6 +195,8 @@ class DesignRun:
             "(x, y) of this report is at (x + dx, y + dy) in the DXF; the SVG has the same "
             "x and measures y downwards from its top edge",
             "grip_axis_mm": {"y": dy, "x_from": x0 + dx, "x_to": x1 + dx},
+            # the laser path lies kerf / 2 outside the part's edge
+            "kerf_mm": self.options.kerf,
         }
         return out
 

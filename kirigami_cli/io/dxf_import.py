@@ -263,8 +263,9 @@ def _slot_centre_lines(pieces: list[Piece]) -> list[np.ndarray | None]:
         width = min(math.hypot(*e1), math.hypot(*e2))
         if width <= 0.0 or length < SLOT_ASPECT * width:
             continue
-        # rounded ends remove at most (1 - pi/4) w^2 from the rectangle
-        if poly_area < length * width - (1.0 - math.pi / 4.0) * width * width - 1e-9:
+        # rounded ends, as chords of half circles, or pointed ones remove at most
+        # w^2 / 2 from the rectangle (a true half circle at each end: 0.21 w^2)
+        if poly_area < length * width - 0.5 * width * width - 1e-9:
             continue
         u = long_edge / length
         centre = rect.mean(axis=0)
@@ -307,13 +308,18 @@ def _outline(closed: list[Piece], source: str) -> tuple[int, Polygon]:
     return key, outline
 
 
-def _segments(closed: list[Piece], outline_key: int, lone: list[Piece]):
-    """Slits as end points (n, 2, 2) and labels: slots' centre lines, then straight pieces."""
-    slots = [p for k, p in enumerate(closed) if k != outline_key]
-    segments, labels = [], []
+def _segments(closed: list[Piece], outline_key: int, lone: list[Piece], outline: Polygon):
+    """Slits as end points (n, 2, 2), their labels, and the closed pieces that are
+    no slit (``[(piece, why)]``): apart from the sheet (a reference square beside
+    it), or a hole in a solid end beyond every slit (a grip tab's pin hole)."""
+    others = [p for k, p in enumerate(closed) if k != outline_key]
+    apart = [p for p in others if len(p.points) >= 3 and not _rings([p])[0].intersects(outline)]
+    slots = [p for p in others if p not in apart]
+    segments, labels, holes = [], [], []
     for piece, line in zip(slots, _slot_centre_lines(slots), strict=True):
         if line is None:
-            raise InputError(_not_a_slot(piece))
+            holes.append(piece)
+            continue
         segments.append(line)
         labels.append(piece.label)
     if lone:
@@ -334,7 +340,24 @@ def _segments(closed: list[Piece], outline_key: int, lone: list[Piece]):
             )
         segments.extend(ends)
         labels.extend(p.label for p in lone)
-    return np.array(segments, dtype=float).reshape(-1, 2, 2), labels
+    segs = np.array(segments, dtype=float).reshape(-1, 2, 2)
+    skipped = [(p, "lies apart from the sheet") for p in apart]
+    for piece in holes:
+        # a hole where no slit reaches: in a solid end, where the grips hold (a
+        # degenerate piece, such as a line drawn twice, is never one)
+        if len(piece.parts) >= 2 or not len(segs) or not _beyond_slits(piece, segs):
+            raise InputError(_not_a_slot(piece))
+        skipped.append((piece, "is a hole in a solid end, beyond every slit"))
+    return segs, labels, skipped
+
+
+def _beyond_slits(piece: Piece, segs: np.ndarray) -> bool:
+    """Whether ``piece`` lies wholly on one side of every slit's end points (along
+    both axes of the drawing: the slits' direction is not known yet)."""
+    lo, hi = piece.points.min(axis=0), piece.points.max(axis=0)
+    ends = segs.reshape(-1, 2)
+    first, last = ends.min(axis=0), ends.max(axis=0)
+    return bool(np.any((hi < first) | (lo > last)))
 
 
 def _check_parallel(segs: np.ndarray, labels: list[str]) -> np.ndarray:
@@ -446,7 +469,7 @@ def read_dxf_sheet(
     chains, lone = join_chains(pieces)
     closed = [p for p in pieces if p.closed] + chains
     outline_key, outline = _outline(closed, source)
-    segs, labels = _segments(closed, outline_key, lone)
+    segs, labels, skipped = _segments(closed, outline_key, lone, outline)
     if len(segs) < 2:
         raise InputError(f"found {len(segs)} slit(s) in {source}; a sheet needs at least two")
     dirs = _check_parallel(segs, labels)
@@ -502,6 +525,7 @@ def read_dxf_sheet(
         boundary_width=float(boundary_width),
     )
     warnings = _warnings(outline_pts, dxf_units)
+    warnings += [f"ignored {p.label}: it {why} (no slit)" for p, why in skipped]
     if repaired:
         warnings.append(
             f"ezdxf worked around {len(repaired)} problem(s) in the DXF (first: "
