@@ -2,9 +2,11 @@
 
 from __future__ import annotations
 
+import math
 import signal
 import sys
 import threading
+import time
 from collections.abc import Iterator
 from contextlib import contextmanager
 from pathlib import Path
@@ -12,7 +14,7 @@ from typing import Any
 
 import click
 
-from kirigami_cli import __version__, defaults
+from kirigami_cli import __version__, defaults, progress
 from kirigami_cli.errors import InputError, KirigamiError
 from kirigami_cli.io.inputs import printable
 from kirigami_cli.limits import (
@@ -326,10 +328,40 @@ def design(target, output_dir, formats, preview, no_verify, quiet, **options):
         run_options = design_options(verify=not no_verify, **options)
     if no_verify and options["method"] in ("optimize", "auto"):
         raise InputError(f"--method {options['method']} needs the forward model; drop --no-verify")
-    run = run_design(target, run_options, sheet_overrides=sheet)
+    with _progress(quiet):
+        run = run_design(target, run_options, sheet_overrides=sheet)
     files = run.files(output_dir, chosen)
     write_outputs(files)
     _print_run(run, files, quiet)
+
+
+@contextmanager
+def _progress(quiet: bool, stream=None, clock=time.monotonic):
+    """While the block runs, show the work's progress lines on stderr, each over
+    the last, at most five a second; only on a terminal and never with -q (a log
+    or a pipe gets none), and the line is wiped before anything else is printed."""
+    stream = sys.stderr if stream is None else stream
+    if quiet or not stream.isatty():
+        yield
+        return
+    last = [-math.inf]
+    shown = [False]
+
+    def show(line: str) -> None:
+        now = clock()
+        if now - last[0] >= 0.2:
+            last[0] = now
+            stream.write(f"\r\x1b[K{printable(line)[:120]}")
+            stream.flush()
+            shown[0] = True
+
+    try:
+        with progress.listening(show):
+            yield
+    finally:
+        if shown[0]:
+            stream.write("\r\x1b[K")
+            stream.flush()
 
 
 def _strains(value: str) -> list[float]:
@@ -481,7 +513,7 @@ def predict(
     check_optional(grip_size, "--grip-size", hi=MAX_SIZE)
     check_number(tolerance, "--tolerance", lo=0.0, hi=100.0)
     strains = _strains(strain_text) if strain_text is not None else None
-    with _as_options("strain", "material", "buckling", units="--dxf-units"):
+    with _as_options("strain", "material", "buckling", units="--dxf-units"), _progress(quiet):
         run = run_prediction(
             source,
             strains,

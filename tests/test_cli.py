@@ -203,3 +203,55 @@ def test_with_grip_tabs_the_summary_and_report_give_the_cut_parts_length(cli, tm
     assert line.startswith(
         f"  sheet {sheet['width_mm']:.2f} ({sheet['width_with_tabs_mm']:.2f} with grip tabs) x "
     )
+
+
+class _Terminal:
+    """A stream that says it is a terminal and keeps what is written."""
+
+    def __init__(self, tty: bool = True):
+        self.text, self.tty = "", tty
+
+    def isatty(self) -> bool:
+        return self.tty
+
+    def write(self, text: str) -> None:
+        self.text += text
+
+    def flush(self) -> None:
+        pass
+
+
+def test_progress_lines_go_to_a_terminal_over_each_other_and_are_wiped():
+    from kirigami_cli import progress
+    from kirigami_cli.cli import _progress
+
+    ticks = iter([0.0, 0.1, 0.3, 0.35, 0.6])
+    term = _Terminal()
+    with _progress(False, stream=term, clock=lambda: next(ticks)):
+        for k in range(5):
+            progress.report(f"step {k}")
+    # at most five a second: steps 1 and 3 come too soon after the one before
+    assert term.text == "\r\x1b[Kstep 0\r\x1b[Kstep 2\r\x1b[Kstep 4\r\x1b[K"
+    progress.report("after")  # no listener any more: nothing, nowhere
+    assert term.text.endswith("step 4\r\x1b[K")
+
+
+@pytest.mark.parametrize("quiet, tty", [(True, True), (False, False)])
+def test_no_progress_with_quiet_or_off_a_terminal(quiet, tty):
+    from kirigami_cli import progress
+    from kirigami_cli.cli import _progress
+
+    term = _Terminal(tty)
+    with _progress(quiet, stream=term):
+        progress.report("step")
+    assert term.text == ""
+
+
+def test_a_planar_sweep_reports_which_strain_it_is_at():
+    from kirigami_cli import progress
+    from kirigami_cli.mechanics import forward
+
+    lines: list[str] = []
+    with progress.listening(lines.append):
+        forward.sweep(forward.basic_precursor("circle"), [0.1, 0.2], **forward.PAPER_SHEET)
+    assert lines == ["energy model: eps = 0.1000 (1 of 2)", "energy model: eps = 0.2000 (2 of 2)"]

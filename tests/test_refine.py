@@ -339,3 +339,15 @@ def test_the_report_notes_say_what_the_search_and_the_correction_did(corrected):
         "corrected against the kinematic model (defect correction, 2 solves): surface "
         f"distance {accurate[0]:.2f} -> {accurate[1]:.2f} % of length in that model, {kept}"
     )
+
+
+def test_the_search_reports_the_solves_it_has_spent(setup, run):
+    from kirigami_cli import progress
+
+    shape, mp, build, kwargs = setup
+    lines: list[str] = []
+    with progress.listening(lines.append):
+        result = refine(shape, mp.outline, mp.eps_re, build, **BUDGET, **kwargs)
+    counts = [int(line.split()[1]) for line in lines]
+    assert all(line.startswith("optimize: ") for line in lines)
+    assert counts == list(range(2, result.evaluations + 1))

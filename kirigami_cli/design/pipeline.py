@@ -10,7 +10,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from kirigami_cli import __version__
+from kirigami_cli import __version__, progress
 from kirigami_cli.defaults import (
     BOUNDARY_SAMPLES,
     MAX_ERROR,
@@ -333,6 +333,7 @@ def _auto(target: Target, opts: Options) -> Design:
     tried = []
     best = None
     for method in ("affine", "local", "optimize"):
+        progress.report(f"auto: trying {method}")
         try:
             mapping, precursor, check, notes = _run_method(
                 target, method, replace(opts, verify=True)

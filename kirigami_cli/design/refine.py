@@ -40,6 +40,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from kirigami_cli import progress
 from kirigami_cli.defaults import BOUNDARY_SAMPLES
 from kirigami_cli.design.verify import TargetShape, Verification, outer_upper, verify
 from kirigami_cli.errors import ConvergenceError, DesignError
@@ -159,6 +160,7 @@ def refine(
         """``(precursor, eps, verification)`` of one trial, or None where the slits
         cannot be laid or the forward model does not converge (a poor trial)."""
         evaluations[0] += 1
+        progress.report(f"optimize: {evaluations[0]} energy-model solves")
         try:
             pre = build(ring, slit_x=slit_x)
         except DesignError:
@@ -276,6 +278,7 @@ def refine(
     # model gets wrong about this sheet. Search again with it added to the residual,
     # so the energy model aims where the accurate one says the sheet will land; keep
     # the new sheet only if the accurate model finds it better.
+    progress.report("optimize: checking with the accurate model")
     accurate = correct_with(pre, eps)
     history = (*history, accurate.error.score)
     defect = deviation(accurate) - deviation(check)

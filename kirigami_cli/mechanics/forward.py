@@ -36,6 +36,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from shapely.geometry import Polygon
 
+from kirigami_cli import progress
 from kirigami_cli.defaults import BOUNDARY_SAMPLES
 from kirigami_cli.geometry.precursor import Precursor, build_precursor
 from kirigami_cli.limits import MAX_BOUNDARY_SAMPLES, MIN_BOUNDARY_SAMPLES
@@ -584,9 +585,11 @@ def sweep(
     )
     out = []
     begin = None
+    strains = list(strains)
     for strain in strains:
         eps = check_strain(strain)
         cfg = fwd.configuration(eps, begin)
         begin = (eps, cfg.state)
         out.append(fwd.prediction(eps, cfg))
+        progress.report(f"{model} model: eps = {eps:.4f} ({len(out)} of {len(strains)})")
     return tuple(out)

@@ -24,6 +24,7 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
+from kirigami_cli import progress
 from kirigami_cli.defaults import GRIPS
 from kirigami_cli.errors import ConvergenceError, DesignError
 from kirigami_cli.geometry.precursor import Precursor
@@ -252,6 +253,7 @@ class ShellModel:
             snap = failures >= 2
             try:
                 state = self._step(state, target, SNAP_ITERATIONS if snap else STEP_ITERATIONS)
+                progress.report(f"3D model: eps = {state.strain:.4f} of {strain:.4f}")
                 # only the newest state keeps its factorisation (for the next predictor)
                 self.states = [replace(s, result=None) for s in self.states] + [state]
                 # a step that took many iterations was too long for the predictor
