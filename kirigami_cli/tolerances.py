@@ -107,3 +107,11 @@ END_EDGE_SLOPE = 1e-3
 #: height for the droplet's), a cap all of it.
 CAP_DROP = 0.5
 CAP_WINDOW = 0.01
+
+#: Strain above which a design gets a warning: the paper's sheets reach 1.47 (the
+#: biconcave one), the mapping and the models are checked to about there.
+MAX_VALID_STRAIN = 1.5
+
+#: Fewest ribbons a design may have without a warning: with fewer, straight
+#: ribbons sample the surface too coarsely to stand for it.
+MIN_RIBBONS = 5

@@ -23,6 +23,7 @@ from kirigami_cli.design.pipeline import (
     ribbon_width_for_count,
 )
 from kirigami_cli.errors import DesignError, InputError
+from kirigami_cli.geometry.precursor import build_precursor
 from kirigami_cli.io.documents import load_document
 from kirigami_cli.io.target_file import load_target
 
@@ -290,3 +291,33 @@ def test_too_many_ribbons_do_not_fit():
     assert ribbon_width_for_count(square, 10, 0.2, 0.75) == pytest.approx(28.7 / 12 - 0.2)
     with pytest.raises(DesignError, match=r"^200 ribbons do not fit: with 0\.2 mm cuts"):
         ribbon_width_for_count(square, 200, 0.2, 0.75)
+
+
+def test_a_design_far_outside_the_mappings_validity_is_warned(write_target):
+    from types import SimpleNamespace
+
+    from kirigami_cli.design.refusals import outside_validity
+
+    sheet = make_design(load_target(DROPLET), _opts())
+    assert outside_validity(sheet.mapping, sheet.precursor) == []
+    few = build_precursor(
+        np.array([[-5.0, -5.0], [5.0, -5.0], [5.0, 5.0], [-5.0, 5.0]]),
+        ribbon_width=2.0,
+        cut_width=0.2,
+        boundary_width=1.0,
+    )
+    lines = outside_validity(SimpleNamespace(eps_re=3.08), few)
+    assert lines[0].startswith("eps_re = 3.08 (308 % stretch) is beyond the 1.5 ")
+    assert lines[1].startswith(f"only {len(few.ribbons)} ribbons: too few to approximate")
+
+
+def test_the_readmes_short_example_designs_cleanly(write_target):
+    """The target the README shows "in short" is a sensible one: no warning."""
+    import re
+
+    readme = (DESIGNS.parent / "README.md").read_text(encoding="utf-8")
+    block = re.search(r"In short[^`]*```toml\n(.*?)```", readme, re.S).group(1)
+    design = make_design(load_target(write_target(block)), _opts())
+    assert design.warnings == ()
+    assert design.mapping.eps_re == pytest.approx(0.268, abs=5e-4)
+    assert len(design.precursor.ribbons) == 14

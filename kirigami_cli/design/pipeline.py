@@ -22,6 +22,7 @@ from kirigami_cli.defaults import (
 )
 from kirigami_cli.design.inverse import Mapping, affine_mapping, local_mapping
 from kirigami_cli.design.refusals import (
+    outside_validity,
     refuse_contact,
     refuse_flat_cap,
     refuse_if_missed,
@@ -383,6 +384,10 @@ def _finish(target, mapping, precursor, check, notes, tried=None, warn=False) ->
         warnings.append(line)
         report["warnings"] = list(warnings)
     report["contacts"] = [c.as_dict() for c in contacts]
+    silly = outside_validity(mapping, precursor)
+    if silly:
+        warnings.extend(silly)
+        report["warnings"] = list(warnings)
     if warn:
         warnings.append(notes[-1])
         report["warnings"] = list(warnings)

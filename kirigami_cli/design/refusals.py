@@ -11,13 +11,20 @@ import numpy as np
 
 from kirigami_cli.errors import DesignError
 from kirigami_cli.geometry.contact import Contact, describe_contacts, sheet_contacts
-from kirigami_cli.tolerances import CAP_DROP, CAP_WINDOW, MIN_GRIP_TRAVEL
+from kirigami_cli.tolerances import (
+    CAP_DROP,
+    CAP_WINDOW,
+    MAX_VALID_STRAIN,
+    MIN_GRIP_TRAVEL,
+    MIN_RIBBONS,
+)
 
 __all__ = [
     "refuse_contact",
     "refuse_flat_cap",
     "refuse_if_missed",
     "refuse_too_little_strain",
+    "outside_validity",
 ]
 
 
@@ -111,3 +118,22 @@ def refuse_flat_cap(backbone: np.ndarray | None) -> None:
                 "arc) or open (the backbone stopping at its height, a grip edge)",
                 "backbone",
             )
+
+
+def outside_validity(mapping, precursor) -> list[str]:
+    """Warnings for a design far outside what the mapping is valid for: a strain
+    beyond any the paper's sheets took, or too few ribbons to approximate a surface."""
+    out = []
+    if mapping.eps_re > MAX_VALID_STRAIN:
+        out.append(
+            f"eps_re = {mapping.eps_re:.3g} ({100 * mapping.eps_re:.0f} % stretch) is beyond "
+            f"the {MAX_VALID_STRAIN:g} the mapping and the models have been checked to: "
+            "the target is too steep for this sheet; expect the shape to differ"
+        )
+    ribbons = len(precursor.ribbons)
+    if ribbons < MIN_RIBBONS:
+        out.append(
+            f"only {ribbons} ribbons: too few to approximate a surface (at least "
+            f"{MIN_RIBBONS}); use narrower ribbons (--ribbon-width) or a larger target"
+        )
+    return out
