@@ -310,7 +310,8 @@ _SHEET_KEYS = (
 def design(target, output_dir, formats, preview, no_verify, quiet, **options):
     """Design the flat precursor of TARGET (a .toml file) and write its cut files.
 
-    TARGET describes the 3D shape by its curves (see docs/target-format.md); a
+    TARGET describes the 3D shape by its curves (the format: docs/target-format.md,
+    also written by `kirigami examples DIR`); a
     file with a [precursor] table gives a flat sheet directly and is laid out
     and exported as it is.
     """
@@ -362,6 +363,30 @@ def _progress(quiet: bool, stream=None, clock=time.monotonic):
         if shown[0]:
             stream.write("\r\x1b[K")
             stream.flush()
+
+
+@main.command(
+    epilog="Example:\n\n\b\n  kirigami examples my-targets\n"
+    "  kirigami design my-targets/designs/droplet.toml -o out\n",
+)
+@click.argument("directory", type=click.Path(file_okay=False, path_type=Path))
+@click.option("-q", "--quiet", is_flag=True, help="Print nothing on success.")
+def examples(directory, quiet):
+    """Copy the bundled example targets into DIRECTORY.
+
+    DIRECTORY/designs/ gets the droplet and vase targets and the multi-unit wave,
+    DIRECTORY/designs/fig1/ the paper's Fig. 1 sheets, DIRECTORY/docs/ the target
+    format; files already there are replaced.
+    """
+    from kirigami_cli.app.examples import example_files
+    from kirigami_cli.io.export import write_outputs
+
+    files = {directory / name: data for name, data in example_files().items()}
+    write_outputs(files)
+    if not quiet:
+        click.echo(f"wrote {len(files)} files into {printable(str(directory))}")
+        for path in files:
+            click.echo(f"  {printable(str(path))}")
 
 
 def _strains(value: str) -> list[float]:

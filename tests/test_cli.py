@@ -4,6 +4,7 @@ files across processes)."""
 
 import json
 import subprocess
+import sys
 
 import click
 import pytest
@@ -255,3 +256,22 @@ def test_a_planar_sweep_reports_which_strain_it_is_at():
     with progress.listening(lines.append):
         forward.sweep(forward.basic_precursor("circle"), [0.1, 0.2], **forward.PAPER_SHEET)
     assert lines == ["energy model: eps = 0.1000 (1 of 2)", "energy model: eps = 0.2000 (2 of 2)"]
+
+
+def test_examples_copies_the_bundled_targets_which_then_design(cli, tmp_path):
+    out = cli("examples", tmp_path / "ex")
+    assert out.code == 0, out.stderr
+    root = DESIGNS.parent
+    count = len(list(DESIGNS.glob("*.toml"))) + len(list(DESIGNS.glob("fig1/*.toml"))) + 1
+    assert out.stdout.startswith(f"wrote {count} files into {tmp_path / 'ex'}")
+    for rel in ("designs/droplet.toml", "designs/fig1/circle.toml", "docs/target-format.md"):
+        assert (tmp_path / "ex" / rel).read_bytes() == (root / rel).read_bytes()
+    done = cli("design", tmp_path / "ex" / "designs" / "vase.toml", "-o", tmp_path / "o", "-q")
+    assert done.code == 0 and (tmp_path / "o" / "vase.dxf").exists()
+
+
+def test_python_dash_m_runs_the_command():
+    out = subprocess.run(
+        [sys.executable, "-m", "kirigami_cli", "--version"], capture_output=True, text=True
+    )
+    assert out.returncode == 0 and out.stdout.strip().endswith("0.1.0")
