@@ -631,3 +631,15 @@ def test_png_preview_is_byte_stable(circle_energy):
     assert png.startswith(b"\x89PNG\r\n\x1a\n")
     assert png == prediction_png(circle_energy, dpi=40)
     assert b"Software" not in png
+
+
+def test_png_draws_the_target_and_the_sweep_when_given(circle_energy):
+    """A target overlay and a sweep's other strains change the picture, each
+    deterministically."""
+    base = prediction_png(circle_energy, dpi=40)
+    backbone = circle_energy.front_profile() + [0.0, 1.0]
+    upper = np.column_stack([np.linspace(-15, 15, 20), np.full(20, 8.0)])
+    with_target = prediction_png(circle_energy, dpi=40, target=(backbone, upper))
+    with_sweep = prediction_png(circle_energy, dpi=40, sweep=(circle_energy,))
+    assert len({base, with_target, with_sweep}) == 3
+    assert with_target == prediction_png(circle_energy, dpi=40, target=(backbone, upper))

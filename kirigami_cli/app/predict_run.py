@@ -183,7 +183,14 @@ class PredictionRun:
                 out[directory / f"{stem}-sweep.csv"] = _sweep_csv(self.table())
         if "png" in formats:
             title = f"{stem}: {self.model} model, eps = {self.last.strain:.3f}"
-            out[directory / f"{stem}-pred.png"] = prediction_png(self.last, title=title)
+            target = None
+            if self.check is not None and self.source.target is not None:
+                # the target in the prediction's frame (compare shifts the other way)
+                shape, shift = self.source.target, np.array([self.check.shift_x, 0.0])
+                target = (shape.backbone - shift, shape.upper - shift)
+            out[directory / f"{stem}-pred.png"] = prediction_png(
+                self.last, title=title, sweep=self.predictions[:-1], target=target
+            )
         if "json" in formats:
             # last, listing its siblings: a mixed set of outputs is detectable
             report = dict(self.report(), outputs=checksums(out))

@@ -40,16 +40,29 @@ def profiles_csv(prediction: Prediction, side_samples: int = 101) -> dict[str, s
     }
 
 
-def prediction_png(prediction: Prediction, *, title: str | None = None, dpi: int = 120) -> bytes:
+def prediction_png(
+    prediction: Prediction,
+    *,
+    title: str | None = None,
+    dpi: int = 120,
+    sweep: tuple[Prediction, ...] = (),
+    target: tuple[np.ndarray, np.ndarray] | None = None,
+) -> bytes:
     """PNG preview: front, top and side profiles and a 3D view of the surface.
 
     Parameters
     ----------
     prediction : Prediction
+        The one drawn in full (the last strain of a sweep).
     title : str, optional
         Figure title (default: model and strain).
     dpi : int
         Resolution, 10..MAX_DPI.
+    sweep : tuple of Prediction
+        The sweep's other strains, drawn in the front view, lighter for smaller.
+    target : (backbone, upper), optional
+        The target's backbone (x, z) and upper outline half (x, y), shape (n, 2),
+        in the prediction's frame (mm), drawn dashed over the front and top views.
 
     Returns
     -------
@@ -71,30 +84,68 @@ def prediction_png(prediction: Prediction, *, title: str | None = None, dpi: int
 
     def draw(fig):
         ax_front = fig.add_subplot(2, 2, 1)
-        ax_front.plot(front[:, 0], front[:, 1], "o-", ms=3, lw=1.0, color="tab:orange")
+        for k, other in enumerate(sweep):
+            shade = str(0.85 - 0.5 * k / max(len(sweep), 1))
+            pts = other.front_profile()
+            ax_front.plot(
+                pts[:, 0],
+                pts[:, 1],
+                "o-",
+                ms=2,
+                lw=0.6,
+                color=shade,
+                label=f"eps = {other.strain:.3g}",
+            )
+        ax_front.plot(
+            front[:, 0],
+            front[:, 1],
+            "o-",
+            ms=3,
+            lw=1.0,
+            color="tab:orange",
+            label=f"ribbon apexes, eps = {p.strain:.3g}",
+        )
         ax_front.plot(p.boundary[:, 0], np.zeros(len(p.boundary)), ",", color="0.6")
+        ax_front.plot([], [], ".", color="0.6", label="boundary band (grip plane z = 0)")
+        if target is not None:
+            ax_front.plot(
+                target[0][:, 0], target[0][:, 1], "--", lw=1.0, color="k", label="target backbone"
+            )
         ax_front.set_title("front (backbone, X-Z)", fontsize=9)
         ax_front.set_xlabel("x (mm)")
         ax_front.set_ylabel("z (mm)")
 
         ax_top = fig.add_subplot(2, 2, 2)
-        ax_top.plot(top[:, 0], top[:, 1], lw=1.0, color="tab:red")
-        for c in curves:
-            ax_top.plot(c[:, 0], c[:, 1], lw=0.5, color="tab:blue")
+        ax_top.plot(top[:, 0], top[:, 1], lw=1.0, color="tab:red", label="outline")
+        for k, c in enumerate(curves):
+            ax_top.plot(
+                c[:, 0],
+                c[:, 1],
+                lw=0.5,
+                color="tab:blue",
+                label="ribbon centre lines" if k == 0 else None,
+            )
+        if target is not None:
+            upper = target[1]
+            ax_top.plot(upper[:, 0], upper[:, 1], "--", lw=1.0, color="k", label="target")
+            ax_top.plot(upper[:, 0], -upper[:, 1], "--", lw=1.0, color="k")
         ax_top.set_title("top (boundary, X-Y)", fontsize=9)
         ax_top.set_xlabel("x (mm)")
         ax_top.set_ylabel("y (mm)")
 
         ax_side = fig.add_subplot(2, 2, 3)
-        for c in curves:
-            ax_side.plot(c[:, 1], c[:, 2], lw=0.4, color="0.7")
-        ax_side.plot(side[:, 0], side[:, 1], lw=1.2, color="tab:blue")
-        ax_side.set_title("side (longest ribbon, Y-Z)", fontsize=9)
+        for k, c in enumerate(curves):
+            ax_side.plot(
+                c[:, 1], c[:, 2], lw=0.4, color="0.7", label="all ribbons" if k == 0 else None
+            )
+        ax_side.plot(side[:, 0], side[:, 1], lw=1.2, color="tab:blue", label="longest ribbon")
+        ax_side.set_title("side (ribbon cross-sections, Y-Z)", fontsize=9)
         ax_side.set_xlabel("y (mm)")
         ax_side.set_ylabel("z (mm)")
         for ax in (ax_front, ax_top, ax_side):
             ax.set_aspect("equal", adjustable="datalim")
             ax.grid(True, linewidth=0.3, alpha=0.5)
+            ax.legend(fontsize=6, loc="best", framealpha=0.7)
 
         ax3 = fig.add_subplot(2, 2, 4, projection="3d")
         poly = Poly3DCollection(
@@ -109,10 +160,13 @@ def prediction_png(prediction: Prediction, *, title: str | None = None, dpi: int
         ax3.set_zlim(min(lo[2], 0.0), max(hi[2], 1e-3))
         ax3.set_box_aspect(tuple(np.maximum(hi - lo, 1e-3)))
         ax3.view_init(elev=28.0, azim=-60.0)
-        ax3.set_title("3D", fontsize=9)
-        ax3.set_xlabel("x")
-        ax3.set_ylabel("y")
-        ax3.set_zlabel("z")
+        # few, small ticks: a flat box's z ticks otherwise run into each other
+        ax3.locator_params(nbins=4)
+        ax3.tick_params(labelsize=6, pad=0)
+        ax3.set_title("3D (mm)", fontsize=9)
+        ax3.set_xlabel("x", fontsize=7)
+        ax3.set_ylabel("y", fontsize=7)
+        ax3.set_zlabel("z", fontsize=7)
         fig.suptitle(str(title), fontsize=10)
 
     return figure_png(draw, (10.0, 7.5), dpi)
