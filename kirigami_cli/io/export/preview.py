@@ -75,7 +75,8 @@ def preview_png(layout: CutLayout, *, title: str | None = None, dpi: int = 150) 
         ax.set_ylabel("y (mm)")
         if title is not None:
             ax.set_title(str(title))
-        ax.legend(loc="upper right", fontsize=7, framealpha=0.8)
+        # beside the drawing, not over it: a tall sheet fills its axes to the corners
+        ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=7, framealpha=0.8)
         ax.grid(True, linewidth=0.3, alpha=0.5)
 
     return figure_png(draw, (_FIG_WIDTH, fig_h), dpi)
