@@ -1,15 +1,13 @@
 """The bundled example targets, for ``kirigami examples DIR``.
 
-A pip install puts them under ``<prefix>/share/kirigami_cli`` (the project's
-``data-files``); a source checkout has them beside the package. Either way the
-same files: ``designs/*.toml``, ``designs/fig1/*.toml`` and
-``docs/target-format.md``.
+They travel as package data: ``kirigami_cli/examples`` links to the checkout's
+top-level ``designs/`` and ``docs/target-format.md``, and a wheel carries copies,
+so a pip install and a checkout see the same files: ``designs/*.toml``,
+``designs/fig1/*.toml`` and ``docs/target-format.md``.
 """
 
 from __future__ import annotations
 
-import sys
-import sysconfig
 from pathlib import Path
 
 from kirigami_cli.errors import InputError
@@ -21,22 +19,17 @@ PATTERNS = ("designs/*.toml", "designs/fig1/*.toml", "docs/target-format.md")
 
 
 def examples_root() -> Path:
-    """Where the examples are: the installed share directory, else the checkout.
+    """Where the examples are (``kirigami_cli/examples``).
 
     Raises
     ------
     InputError
-        If neither holds them (an install without its data files).
+        If they are missing (a copy of the package installed without its data).
     """
-    candidates = [
-        Path(sysconfig.get_path("data")) / "share" / "kirigami_cli",
-        Path(sys.prefix) / "share" / "kirigami_cli",
-        Path(__file__).resolve().parent.parent.parent,
-    ]
-    for root in candidates:
-        if (root / "designs" / "droplet.toml").is_file():
-            return root
-    raise InputError("the bundled examples are not installed with this copy of kirigami_cli")
+    root = Path(__file__).resolve().parent.parent / "examples"
+    if not (root / "designs" / "droplet.toml").is_file():
+        raise InputError("the bundled examples are not installed with this copy of kirigami_cli")
+    return root
 
 
 def example_files(root: Path | None = None) -> dict[str, bytes]:
