@@ -212,17 +212,55 @@ def test_the_same_cone_left_open_is_not_a_cap(write_target):
         '  { type = "line", start = [0.0, 15.0], end = [0.0, 0.0] },\n', ""
     )
     assert open_cone != CONE_WITH_CAP
+    backbone = load_target(write_target(open_cone)).backbone
+    assert _end_drop(backbone, 0.0) < 0.05  # it ends at its full height, not dropping
+    assert pipeline.refuse_flat_cap(backbone) is None
     try:
         make_design(load_target(write_target(open_cone)), _opts())
+        message = ""
     except DesignError as exc:
-        assert "flat cap" not in str(exc)
+        message = str(exc)
+    assert "flat cap" not in message
 
 
-def test_round_ends_are_not_caps():
+def _end_drop(backbone, end_x):
+    """Share of the height the backbone drops within the cap window of ``end_x``."""
+    from kirigami_cli.tolerances import CAP_WINDOW
+
+    x, z = backbone[:, 0], backbone[:, 1]
+    near = np.abs(x - end_x) <= CAP_WINDOW * np.ptp(x)
+    return np.ptp(z[near]) / z.max()
+
+
+def test_round_and_open_ends_are_not_caps():
     """The droplet's round end drops 31 % of its height within the cap window, the
-    vase's open ends 3 %: neither is a cap (the limit is 50 %)."""
+    vase's open ends 3 %: neither is a cap (the limit is CAP_DROP, 50 %)."""
+    from kirigami_cli.tolerances import CAP_DROP
+
+    drops = {}
     for path in (DROPLET, VASE):
-        pipeline.refuse_flat_cap(load_target(path).backbone)
+        backbone = load_target(path).backbone
+        pipeline.refuse_flat_cap(backbone)  # not refused
+        drops[path.stem] = [_end_drop(backbone, e) for e in (backbone[0, 0], backbone[-1, 0])]
+    assert max(drops["droplet"]) == pytest.approx(0.31, abs=0.01)
+    assert max(drops["vase"]) == pytest.approx(0.03, abs=0.01)
+    assert max(max(d) for d in drops.values()) < CAP_DROP
+
+
+@pytest.mark.parametrize("share, refused", [(0.45, False), (0.55, True)])
+def test_the_cap_limit_is_half_the_height_within_the_window(share, refused):
+    """A ramp 10 mm high over 100 mm that drops ``share`` of its height in its last
+    0.5 mm (inside the 1 mm window): refused exactly above CAP_DROP."""
+    x = np.concatenate([np.linspace(0.0, 99.5, 200), [100.0]])
+    z = np.concatenate([np.linspace(0.0, 10.0, 200), [10.0 * (1.0 - share)]])
+    backbone = np.column_stack([x, z])
+    if refused:
+        with pytest.raises(
+            DesignError, match=r"^backbone: the target ends in a flat cap at x = 100"
+        ):
+            pipeline.refuse_flat_cap(backbone)
+    else:
+        assert pipeline.refuse_flat_cap(backbone) is None
 
 
 def test_optimize_always_runs_the_forward_model(small_optimize):

@@ -11,8 +11,6 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING
 
-import numpy as np
-
 from kirigami_cli.design.verify import TargetShape
 from kirigami_cli.errors import InputError
 from kirigami_cli.geometry.outline import upper_half
@@ -227,75 +225,32 @@ def _from_report(path: Path, overrides: dict, material, thickness) -> Source:
 def _in_design_frame(precursor: Precursor, report: dict, path: Path) -> Precursor:
     """The sheet read from the cut file as the report designed it: moved back to the
     report's coordinates (the cut files sit in the positive quadrant,
-    ``cut_files.offset_mm`` away) and without the grip tabs the cut file adds."""
+    ``cut_files.offset_mm`` away), from the laser's path to the part's edge
+    (``kerf_mm``), and without the grip tabs the cut file adds."""
     files = report.get("cut_files")
     if files is None:
         return precursor
-    precursor = _moved(precursor, files, path)
-    kerf = files.get("kerf_mm", 0.0)
-    kerf = check_number(kerf, f"{path.name}: cut_files.kerf_mm", positive=False, lo=0.0)
-    if kerf > 0.0:
-        precursor = _part_edge(precursor, kerf)
-    if "grip_tabs" in report:
-        precursor = _without_tabs(precursor, report["sheet"], path)
-    return precursor
-
-
-def _part_edge(precursor: Precursor, kerf: float) -> Precursor:
-    """The outline moved ``kerf / 2`` inwards: from the laser's path to the part's
-    edge (the slits' centre lines do not move)."""
-    from dataclasses import replace
-
-    from shapely.geometry import Polygon
-    from shapely.geometry.polygon import orient
-
-    from kirigami_cli.tolerances import KERF_MITRE_LIMIT
-
-    part = Polygon(precursor.outline).buffer(
-        -0.5 * kerf, join_style="mitre", mitre_limit=KERF_MITRE_LIMIT
-    )
-    ring = orient(part, 1.0).exterior
-    return replace(precursor, outline=np.asarray(ring.coords)[:-1])
-
-
-def _moved(precursor: Precursor, files, path: Path) -> Precursor:
-    """``precursor`` moved by minus the report's ``cut_files.offset_mm``."""
-    from dataclasses import replace
-
-    from kirigami_cli.geometry.precursor import Slit
-
-    where = f"{path.name}: cut_files.offset_mm"
+    where = f"{path.name}: cut_files"
     offset = files.get("offset_mm") if isinstance(files, dict) else None
     if not isinstance(offset, list) or len(offset) != 2:
-        raise InputError("must be [dx, dy] in mm", field=where)
-    dx, dy = (check_number(v, where, positive=False) for v in offset)
-    return replace(
-        precursor,
-        outline=precursor.outline - [dx, dy],
-        slits=tuple(Slit(s.index, s.x - dx, s.y_start - dy, s.y_end - dy) for s in precursor.slits),
-    )
-
-
-def _without_tabs(precursor: Precursor, sheet: dict, path: Path) -> Precursor:
-    """The outline cut back to the designed sheet's X range (``bounds_mm``): grip
-    tabs grow out of its X-extremes, and ``eps_re`` is the strain between them."""
-    from dataclasses import replace
-
-    import shapely
-    from shapely.geometry import Polygon
-    from shapely.geometry.polygon import orient
-
-    where = f"{path.name}: sheet.bounds_mm"
-    bounds = sheet.get("bounds_mm")
-    if not isinstance(bounds, list) or len(bounds) != 4:
-        raise InputError("must be [x0, y0, x1, y1] in mm", field=where)
-    x0, _, x1, _ = (check_number(v, where, positive=False) for v in bounds)
-    _, y0, _, y1 = precursor.bounds
-    cut = Polygon(precursor.outline).intersection(shapely.box(x0, y0 - 1.0, x1, y1 + 1.0))
-    if cut.geom_type != "Polygon" or cut.is_empty:
-        raise InputError("the cut file's sheet does not span these bounds", field=where)
-    ring = orient(cut, 1.0).exterior
-    return replace(precursor, outline=np.asarray(ring.coords)[:-1])
+        raise InputError("must be [dx, dy] in mm", field=f"{where}.offset_mm")
+    dx, dy = (check_number(v, f"{where}.offset_mm", positive=False) for v in offset)
+    precursor = precursor.moved(-dx, -dy)
+    kerf = check_number(files.get("kerf_mm", 0.0), f"{where}.kerf_mm", positive=False, lo=0.0)
+    if kerf > 0.0:
+        precursor = precursor.inset(0.5 * kerf)
+    if "grip_tabs" in report:
+        # tabs grow out of the designed sheet's X-extremes; eps_re is between them
+        where = f"{path.name}: sheet.bounds_mm"
+        bounds = report["sheet"].get("bounds_mm")
+        if not isinstance(bounds, list) or len(bounds) != 4:
+            raise InputError("must be [x0, y0, x1, y1] in mm", field=where)
+        x0, _, x1, _ = (check_number(v, where, positive=False) for v in bounds)
+        cropped = precursor.cropped(x0, x1)
+        if cropped is None:
+            raise InputError("the cut file's sheet does not span these bounds", field=where)
+        precursor = cropped
+    return precursor
 
 
 def _report_pop(report: dict, path: Path, ribbons: int) -> tuple[int, ...]:

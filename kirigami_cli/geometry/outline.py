@@ -44,3 +44,13 @@ def upper_half(ring: np.ndarray) -> np.ndarray:
     """The y >= 0 part of a closed outline, x increasing, as (x, y) (mm)."""
     pts = ring[ring[:, 1] >= 0.0]
     return pts[np.argsort(pts[:, 0], kind="stable")]
+
+
+def ccw_ring(polygon) -> np.ndarray:
+    """A shapely Polygon's exterior as a counter-clockwise ring, first point not
+    repeated and no vertex twice in a row, shape (n, 2) (mm)."""
+    coords = np.asarray(polygon.exterior.coords)[:-1]
+    if polygon.exterior.is_ccw is False:
+        coords = coords[::-1]
+    keep = np.any(coords != np.roll(coords, 1, axis=0), axis=1)
+    return coords[keep]

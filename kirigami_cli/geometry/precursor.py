@@ -7,15 +7,16 @@ along Y. The outline is the mapped boundary curve Gamma^P, closed by mirroring.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 import shapely
 from shapely.geometry import LineString, Polygon
 
 from kirigami_cli.errors import DesignError, InputError
+from kirigami_cli.geometry.outline import ccw_ring
 from kirigami_cli.limits import MAX_SLITS
-from kirigami_cli.tolerances import GEOM_TOL
+from kirigami_cli.tolerances import GEOM_TOL, KERF_MITRE_LIMIT
 
 
 @dataclass(frozen=True)
@@ -126,6 +127,27 @@ class Precursor:
                 continue
             out.append(Ribbon(len(out), x, span[0], span[1], b.x - a.x - self.cut_width))
         return tuple(out)
+
+    def moved(self, dx: float, dy: float) -> Precursor:
+        """The same sheet moved by ``(dx, dy)`` (mm)."""
+        slits = tuple(Slit(s.index, s.x + dx, s.y_start + dy, s.y_end + dy) for s in self.slits)
+        return replace(self, outline=self.outline + [dx, dy], slits=slits)
+
+    def inset(self, distance: float) -> Precursor:
+        """The outline moved ``distance`` (mm) inwards, mitre-joined as the laser
+        layout offsets it (from a kerf-compensated path back to the part's edge);
+        the slits stay."""
+        part = self.polygon.buffer(-distance, join_style="mitre", mitre_limit=KERF_MITRE_LIMIT)
+        return replace(self, outline=ccw_ring(part))
+
+    def cropped(self, x0: float, x1: float) -> Precursor | None:
+        """The sheet cut back to ``x0 <= x <= x1`` (mm), or None if that is not one
+        piece; the slits stay."""
+        _, y0, _, y1 = self.bounds
+        cut = self.polygon.intersection(shapely.box(x0, y0 - 1.0, x1, y1 + 1.0))
+        if cut.geom_type != "Polygon" or cut.is_empty:
+            return None
+        return replace(self, outline=ccw_ring(cut))
 
     @property
     def total_cut_length(self) -> float:

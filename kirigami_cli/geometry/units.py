@@ -16,6 +16,7 @@ import numpy as np
 from shapely.geometry import Polygon
 from shapely.ops import unary_union
 
+from kirigami_cli.geometry.outline import ccw_ring
 from kirigami_cli.geometry.precursor import Precursor, build_precursor
 
 __all__ = ["UnitLayout", "joined_outline", "lay_out_units"]
@@ -27,13 +28,8 @@ def joined_outline(outlines: list[np.ndarray]) -> np.ndarray | None:
     union = unary_union([Polygon(o).buffer(0) for o in outlines])
     if union.geom_type != "Polygon" or len(union.interiors) > 0:
         return None
-    ring = union.exterior
-    if not ring.is_ccw:
-        ring = ring.reverse()
-    pts = np.asarray(ring.coords)[:-1]
-    # the union repeats a vertex where two units' outlines meet
-    keep = np.any(pts != np.roll(pts, 1, axis=0), axis=1)
-    return pts[keep]
+    # (the union repeats a vertex where two units' outlines meet: ccw_ring drops it)
+    return ccw_ring(union)
 
 
 @dataclass(frozen=True)

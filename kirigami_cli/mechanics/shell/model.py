@@ -276,17 +276,7 @@ class ShellModel:
         try:
             for share in [PRESS * r for r in RELEASE] + [IMPERFECTION]:
                 self.load = self._imperfection(share)
-                res = minimize(
-                    self.total_energy,
-                    self._gradient,
-                    self.energy.hessian,
-                    u,
-                    self.free,
-                    tol=self.force_tol,
-                    max_iter=SNAP_ITERATIONS,
-                    step_size=0.1 * self.precursor.ribbon_width,
-                    block=self._block,
-                )
+                res = self._equilibrium(u, SNAP_ITERATIONS)
                 u, iterations = res.u, iterations + res.iterations
             return ShellState(state.strain, u, self.reaction(u), iterations, None)
         except ConvergenceError as exc:
@@ -309,18 +299,23 @@ class ShellModel:
         if fac.lu is not None and fac.negative == 0:
             u[self.free] -= fac.solve(h[self.free][:, self.fixed] @ du_fixed)
         u[self.fixed] = self.grip_values(strain)[self.fixed]
-        res = minimize(
+        res = self._equilibrium(u, max_iter)
+        return ShellState(strain, res.u, self.reaction(res.u), res.iterations, res)
+
+    def _equilibrium(self, u: np.ndarray, max_iter: int) -> NewtonResult:
+        """Newton from ``u`` to the nearest stable equilibrium under the current load,
+        the grips' unknowns held."""
+        return minimize(
             self.total_energy,
             self._gradient,
-            e.hessian,
+            self.energy.hessian,
             u,
             self.free,
             tol=self.force_tol,
             max_iter=max_iter,
             step_size=0.1 * self.precursor.ribbon_width,
-            block=self._free_block(h),
+            block=self._block,
         )
-        return ShellState(strain, res.u, self.reaction(res.u), res.iterations, res)
 
     def _free_block(self, hessian) -> FreeBlock:
         # one for the model's lifetime: the Hessian's pattern and the free set are fixed
