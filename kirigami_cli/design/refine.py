@@ -42,7 +42,7 @@ import numpy as np
 
 from kirigami_cli import progress
 from kirigami_cli.defaults import BOUNDARY_SAMPLES
-from kirigami_cli.design.verify import TargetShape, Verification, outer_upper, verify
+from kirigami_cli.design.verify import TargetShape, Verification, verify
 from kirigami_cli.errors import ConvergenceError, DesignError
 from kirigami_cli.geometry.outline import close_upper_half, upper_half
 from kirigami_cli.geometry.precursor import Precursor
@@ -209,8 +209,7 @@ def refine(
         """Front view (apex heights) then top view (outline half-width) from the
         target at the stations, mm."""
         a = check.predicted_apex()
-        upper = outer_upper(check.prediction)
-        upper[:, 0] += check.shift_x
+        upper = check.predicted_upper()
         order = np.argsort(upper[:, 0], kind="stable")
         y = np.interp(stations, upper[order, 0], upper[order, 1])
         return np.concatenate(

@@ -9,6 +9,7 @@ backbone, outline and surface are compared with the target's.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from functools import cached_property
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -53,22 +54,45 @@ class TargetShape:
         """Grip-to-grip length along X (mm)."""
         return float(np.ptp(self.upper[:, 0]))
 
+    @cached_property
+    def surface_samples(self) -> np.ndarray:
+        """Points on the target surface, :data:`SURFACE_SPACING` apart, (p, 3) (mm):
+        made once, however many predictions are measured against them."""
+        verts, faces = target_surface_mesh(self.backbone, self.upper, self.m)
+        return sample_triangles(verts, faces, SURFACE_SPACING)
+
 
 @dataclass(frozen=True)
 class Verification:
-    """A forward prediction of a design and its deviation from the target."""
+    """A forward prediction of a design and its deviation from the target.
+
+    The deviation (:attr:`error`) is measured on first use: an optimizer that
+    needs only the apexes and the outline of a trial does not pay for the
+    surface distance.
+    """
 
     model: str
     strain: float
-    error: ShapeError
+    target: TargetShape = field(repr=False)
     prediction: forward.Prediction | ShellPrediction = field(repr=False)
     shift_x: float
+
+    @cached_property
+    def error(self) -> ShapeError:
+        """The prediction against the target, grips aligned (:func:`compare`)."""
+        return _shape_error(self.target, self.prediction, self.shift_x)
 
     def predicted_apex(self) -> np.ndarray:
         """Predicted (x, z) of each ribbon apex in the target frame, shape (r, 2) (mm)."""
         apex = self.prediction.front_profile().copy()
         apex[:, 0] += self.shift_x
         return apex
+
+    def predicted_upper(self) -> np.ndarray:
+        """Upper half of the predicted outer outline in the target frame, (q, 2) (mm)."""
+        upper = outer_upper(self.prediction)
+        upper[:, 0] += self.shift_x
+        return upper
 
     def as_dict(self) -> dict:
         out = {"model": self.model, "strain": self.strain}
@@ -132,6 +156,12 @@ def compare(target: TargetShape, pred: forward.Prediction | ShellPrediction) -> 
     """Deviation of a prediction from the target, grips aligned at the same mid-point."""
     x_pred = pred.boundary[:, 0]
     shift = 0.5 * (target.upper[0, 0] + target.upper[-1, 0]) - 0.5 * (x_pred.min() + x_pred.max())
+    return Verification(pred.model, float(pred.strain), target, pred, float(shift))
+
+
+def _shape_error(
+    target: TargetShape, pred: forward.Prediction | ShellPrediction, shift: float
+) -> ShapeError:
     apex = pred.front_profile().copy()
     apex[:, 0] += shift
     pred_upper = outer_upper(pred)
@@ -139,15 +169,13 @@ def compare(target: TargetShape, pred: forward.Prediction | ShellPrediction) -> 
     # the whole sheet (ribbons and band) against the whole target surface
     verts, faces = pred.surface_mesh(samples=33, include_boundary=True)
     verts = verts + np.array([shift, 0.0, 0.0])
-    t_verts, t_faces = target_surface_mesh(target.backbone, target.upper, target.m)
     curves = pred.ribbon_curves(33) + np.array([shift, 0.0, 0.0])
-    err = shape_error(
+    return shape_error(
         target.backbone,
         target.upper,
-        sample_triangles(t_verts, t_faces, SURFACE_SPACING),
+        target.surface_samples,
         apex,
         pred_upper,
         sample_triangles(verts, faces, SURFACE_SPACING),
         cross_section=cross_section_deviation(curves, target.upper, target.m),
     )
-    return Verification(pred.model, float(pred.strain), err, pred, float(shift))
