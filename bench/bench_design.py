@@ -8,9 +8,14 @@ Prints
   ezdxf, svgwrite, click"`` -- the floor any tool on this stack pays -- as a ratio
   (aim: at most 1.5);
 * the in-process time of each bundled design (parse, map, lay out, render DXF/SVG/JSON)
-  against the time of that bare import, so the numbers travel between machines.
+  against the time of that bare import (precursor files such as the wave are
+  laid out as they are), so the numbers travel between machines.
 
 Machines here are shared and noisy: each time is the median of interleaved repeats.
+The package's modules are byte-compiled first (``compileall``), as a user's are
+after their first run or a normal install: with ``PYTHONDONTWRITEBYTECODE`` set
+(as on some CI machines) an editable install would otherwise recompile every
+module on every start, about 90 ms here.
 """
 
 from __future__ import annotations
@@ -38,6 +43,9 @@ def main() -> None:
     parser.add_argument("--repeats", type=int, default=7)
     args = parser.parse_args()
     exe = str(Path(sys.executable).with_name("kirigami"))
+    subprocess.run(
+        [sys.executable, "-m", "compileall", "-q", str(ROOT / "kirigami_cli")], check=True
+    )
     with tempfile.TemporaryDirectory() as out:
         design_cmd = [exe, "design", str(ROOT / "designs" / "droplet.toml"), "-o", out, "-q"]
         fast_cmd = design_cmd + ["--no-verify"]
@@ -56,24 +64,22 @@ def main() -> None:
     print(f"ratio design/bare  : {t_design / t_bare:8.2f}   (aim: <= 1.5)")
     print(f"ratio no-verify    : {t_fast / t_bare:8.2f}")
 
-    from kirigami_cli.design.pipeline import make_design
-    from kirigami_cli.geometry.layout import layout_from_precursor
-    from kirigami_cli.io.export import dxf_string, report_json, svg_string
-    from kirigami_cli.io.target_file import load_target
+    from kirigami_cli.app.design_run import run_design
 
-    for path in sorted((ROOT / "designs").glob("*.toml")):
-        times = []
-        for _ in range(args.repeats):
-            t0 = time.perf_counter()
-            d = make_design(load_target(path))
-            layout = layout_from_precursor(d.precursor)
-            dxf_string(layout), svg_string(layout), report_json(d.report)
-            times.append(time.perf_counter() - t0)
-        t = statistics.median(times)
-        print(
-            f"in-process {path.stem:10s}: {1e3 * t:8.1f} ms  "
-            f"= {t / t_bare:5.2f} x bare import  ({len(d.precursor.slits)} slits)"
-        )
+    formats = ("dxf", "svg", "json")
+    with tempfile.TemporaryDirectory() as out:
+        for path in sorted((ROOT / "designs").glob("*.toml")):
+            times = []
+            for _ in range(args.repeats):
+                t0 = time.perf_counter()
+                run = run_design(path)
+                run.files(Path(out), formats)
+                times.append(time.perf_counter() - t0)
+            t = statistics.median(times)
+            print(
+                f"in-process {path.stem:10s}: {1e3 * t:8.1f} ms  "
+                f"= {t / t_bare:5.2f} x bare import  ({len(run.design.precursor.slits)} slits)"
+            )
 
 
 if __name__ == "__main__":

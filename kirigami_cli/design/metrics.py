@@ -179,28 +179,35 @@ def cross_section_deviation(curves: np.ndarray, upper: np.ndarray, m: float) -> 
     float
         mm, both ways (ribbon to section and section to ribbon), dense polylines.
     """
-    worst = 0.0
+    curves = np.asarray(curves, dtype=float)
+    if curves.shape[0] == 0:
+        return 0.0
+    # an elastica of one m is self-similar: every section is one shape scaled to
+    # its chord (half-chord 1 here)
     s_unit = np.linspace(-0.5, 0.5, 201)
-    for curve in curves:
-        yz = np.column_stack([curve[:, 1], np.abs(curve[:, 2])])
-        x = float(curve[int(np.argmax(yz[:, 1])), 0])
-        half = float(np.interp(x, upper[:, 0], upper[:, 1]))
-        section = _section(x, half, m, s_unit)[:, 1:] if half > 0 else np.zeros((1, 2))
-        worst = max(worst, _polyline_distance(yz, section), _polyline_distance(section, yz))
-    return worst
+    y1, z1 = elastica.shape(m, 1.0, s_unit)
+    unit = np.column_stack([y1, z1]) * (2.0 / float(elastica.chord_ratio(m)))
+    yz = np.stack([curves[:, :, 1], np.abs(curves[:, :, 2])], axis=-1)  # (r, s, 2)
+    apex = np.argmax(yz[:, :, 1], axis=1)
+    x = curves[np.arange(curves.shape[0]), apex, 0]
+    half = np.maximum(np.interp(x, upper[:, 0], upper[:, 1]), 0.0)
+    sections = half[:, None, None] * unit[None]  # (r, 201, 2); a point where half = 0
+    return max(_polyline_distance(yz, sections), _polyline_distance(sections, yz))
 
 
 def _polyline_distance(points: np.ndarray, line: np.ndarray) -> float:
-    """Largest distance from ``points`` (n, 2) to the polyline ``line`` (k, 2)."""
-    if line.shape[0] == 1:
-        return float(np.max(np.linalg.norm(points - line[0], axis=1)))
-    a, b = line[:-1], line[1:]
-    ab = b - a
-    t = np.einsum("nkd,kd->nk", points[:, None, :] - a[None], ab) / np.maximum(
-        np.einsum("kd,kd->k", ab, ab), 1e-300
-    )
-    foot = a[None] + np.clip(t, 0.0, 1.0)[..., None] * ab[None]
-    return float(np.max(np.min(np.linalg.norm(points[:, None, :] - foot, axis=2), axis=1)))
+    """Largest distance from ``points`` (r, n, 2) to the polyline ``line`` (r, k, 2)
+    of the same index r (zero-length segments allowed)."""
+    worst = 0.0
+    for p, q in zip(points, line, strict=True):
+        # by components: several times faster than einsum and norm on these sizes
+        ax, ay = q[:-1, 0], q[:-1, 1]
+        bx, by = q[1:, 0] - ax, q[1:, 1] - ay
+        px, py = p[:, 0:1] - ax, p[:, 1:2] - ay
+        t = np.clip((px * bx + py * by) / np.maximum(bx * bx + by * by, 1e-300), 0.0, 1.0)
+        dx, dy = px - t * bx, py - t * by
+        worst = max(worst, float(np.max(np.min(dx * dx + dy * dy, axis=1))))
+    return float(np.sqrt(worst))
 
 
 def shape_error(

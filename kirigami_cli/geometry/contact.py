@@ -263,26 +263,42 @@ def _point(p: np.ndarray) -> tuple[float, float, float]:
 
 def _crossing(vertices, edges_of, triangles):
     """First point where an edge of the mesh ``edges_of`` pierces a triangle of
-    ``triangles`` (Moller-Trumbore), or None."""
+    ``triangles`` (Moller-Trumbore), or None.
+
+    Only edge-triangle pairs whose bounding spheres meet are tested: the rest
+    cannot cross.
+    """
     e = _edges(edges_of)
     p0, p1 = vertices[e[:, 0]], vertices[e[:, 1]]
-    t0, t1, t2 = (vertices[triangles[:, k]] for k in range(3))
-    d = (p1 - p0)[:, None, :]  # (m, 1, 3)
-    e1, e2 = (t1 - t0)[None], (t2 - t0)[None]  # (1, n, 3)
+    tri = vertices[triangles]  # (n, 3, 3)
+    mid, centre = 0.5 * (p0 + p1), tri.mean(axis=1)
+    reach = 0.5 * np.max(np.linalg.norm(p1 - p0, axis=1)) + np.max(
+        np.linalg.norm(tri - centre[:, None, :], axis=2)
+    )
+    pairs = cKDTree(mid).sparse_distance_matrix(
+        cKDTree(centre), reach * (1.0 + 1e-9), output_type="ndarray"
+    )
+    if pairs.size == 0:
+        return None
+    order = np.lexsort((pairs["j"], pairs["i"]))  # the first edge, then triangle
+    i, j = pairs["i"][order], pairs["j"][order]
+    d, start = p1[i] - p0[i], p0[i]
+    t0, e1, e2 = tri[j, 0], tri[j, 1] - tri[j, 0], tri[j, 2] - tri[j, 0]
+    dot = lambda u, v: np.einsum("nk,nk->n", u, v)  # noqa: E731
     h = np.cross(d, e2)
-    det = np.einsum("mnk,mnk->mn", np.broadcast_to(e1, h.shape), h)
-    scale = np.linalg.norm(e1, axis=2) * np.linalg.norm(e2, axis=2) * np.linalg.norm(d, axis=2)
+    det = dot(e1, h)
+    scale = np.linalg.norm(e1, axis=1) * np.linalg.norm(e2, axis=1) * np.linalg.norm(d, axis=1)
     ok = np.abs(det) > 1e-12 * scale  # an edge parallel to the triangle does not pierce it
     inv = np.where(ok, 1.0 / np.where(ok, det, 1.0), 0.0)
-    s = p0[:, None, :] - t0[None]
-    u = inv * np.einsum("mnk,mnk->mn", s, h)
-    q = np.cross(s, np.broadcast_to(e1, s.shape))
-    v = inv * np.einsum("mnk,mnk->mn", np.broadcast_to(d, q.shape), q)
-    t = inv * np.einsum("mnk,mnk->mn", np.broadcast_to(e2, q.shape), q)
+    s = start - t0
+    u = inv * dot(s, h)
+    q = np.cross(s, e1)
+    v = inv * dot(d, q)
+    t = inv * dot(e2, q)
     # strictly inside both: a shared corner or edge is not a crossing
     eps = 1e-9
     hit = ok & (u > eps) & (v > eps) & (u + v < 1 - eps) & (t > eps) & (t < 1 - eps)
     if not np.any(hit):
         return None
-    i, j = np.argwhere(hit)[0]
-    return p0[i] + t[i, j] * (p1[i] - p0[i])
+    k = int(np.argmax(hit))
+    return start[k] + t[k] * d[k]
