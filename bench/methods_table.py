@@ -1,6 +1,6 @@
 """The README's method comparison: eps_re, shape error and time per method and target.
 
-Run:  .venv/bin/python bench/methods_table.py [TARGET.toml ...]   (default: designs/*.toml)
+Run:  .venv/bin/python bench/methods_table.py [TARGET.toml ...]   (default: the targets in designs/)
 
 Prints a Markdown table. Shape error: the energy-model prediction of the design's
 own precursor at its own eps_re against the target: the surface distance (the
@@ -17,8 +17,9 @@ import time
 from pathlib import Path
 
 from kirigami_cli.design.pipeline import Options, make_design
+from kirigami_cli.design.target import PrecursorSpec
 from kirigami_cli.errors import DesignError
-from kirigami_cli.io.target_file import load_target
+from kirigami_cli.io.documents import load_document
 
 ROOT = Path(__file__).resolve().parent.parent
 
@@ -31,7 +32,9 @@ def main() -> None:
     )
     print("|---|---|---|---|---|---|---|")
     for path in paths:
-        target = load_target(path)
+        target = load_document(path)
+        if isinstance(target, PrecursorSpec):
+            continue  # a sheet laid out as it is (the wave): no inverse method to compare
         base = None
         for method in ("affine", "local", "optimize"):
             times = []

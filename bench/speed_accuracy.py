@@ -12,7 +12,7 @@ design's own precursor at its own eps_re: the surface distance between the
 predicted sheet and the target surface (both ways), in % of the target's length.
 
 Writes OUT_PREFIX.csv and OUT_PREFIX.png (default out/speed-accuracy; copy them
-to docs/ on purpose): one panel per target, time against error on log axes, the
+to docs/ on purpose): one panel per target, time (log axis) against error, the
 Pareto front marked.
 """
 
@@ -125,6 +125,7 @@ def main() -> None:
 
 def _chart(rows, path: Path) -> None:
     from matplotlib.lines import Line2D
+    from matplotlib.ticker import NullFormatter
 
     from kirigami_cli.io.export.png import figure_png
 
@@ -149,9 +150,11 @@ def _chart(rows, path: Path) -> None:
                 ax.step(*zip(*front, strict=True), where="post", color="black", lw=1)
             refused = sorted({r["method"] for r in rows if r["target"] == name and r["refused"]})
             title = name + (f"  (refused: {', '.join(refused)})" if refused else "")
-            ax.set(xscale="log", yscale="log", title=title, xlabel="design time (s)")
+            # time over decades (log), the error over a few % (linear: readable ticks)
+            ax.set(xscale="log", title=title, xlabel="design time (s)")
             ax.set_ylabel("surface distance to the target (% of length)")
             ax.grid(True, which="both", alpha=0.3)
+            ax.xaxis.set_minor_formatter(NullFormatter())  # "10^-2", not "6x10^-3"
         handles = [
             Line2D([], [], marker=mk, color=c, ls="", label=m) for m, (mk, c) in style.items()
         ] + [Line2D([], [], color="black", lw=1, label="Pareto front")]

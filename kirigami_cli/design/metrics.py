@@ -11,7 +11,6 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.spatial.distance import directed_hausdorff
 
 from kirigami_cli.mechanics import elastica
 
@@ -247,6 +246,8 @@ def shape_error(
     dy = np.abs(np.interp(target_upper[inside, 0], px, py) - target_upper[inside, 1])
     if dy.size == 0:
         dy = np.array([np.inf])
+    from scipy.spatial.distance import directed_hausdorff  # here: a slow import
+
     p = np.array(pred_points, dtype=float)
     p[:, 2] = np.abs(p[:, 2])
     t = np.asarray(target_points, dtype=float)

@@ -6,7 +6,8 @@ their neighbours, or a ribbon snapped sideways). This module finds it after the
 fact, on the ribbons' mid-surfaces as triangle meshes: two ribbons are in
 contact where their mid-surfaces cross (an edge of one pierces a triangle of
 the other) or come closer than a clearance (the sheet's thickness: closer than
-that, the material overlaps). Pure geometry: numpy and scipy only. Units: mm.
+that, the material overlaps). Pure geometry: numpy and scipy only (scipy.spatial
+imported where used: a design without a forward check does not load it). Units: mm.
 """
 
 from __future__ import annotations
@@ -14,7 +15,6 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.spatial import cKDTree
 
 __all__ = [
     "Contact",
@@ -126,6 +126,8 @@ def ribbon_contacts(
     list of Contact
         Ordered by ribbon pair.
     """
+    from scipy.spatial import cKDTree
+
     if not clearance >= 0:
         raise ValueError(f"clearance must be >= 0 (got {clearance!r})")
     vertices = np.asarray(vertices, dtype=float)
@@ -188,6 +190,8 @@ def _edge_points(vertices, faces, spacing):
 
 def _closest(vertices, points, faces, clearance):
     """(distance, midpoint) of the closest point-triangle pair within ``clearance``."""
+    from scipy.spatial import cKDTree
+
     tri = vertices[faces]  # (f, 3, 3)
     centre = tri.mean(axis=1)
     radius = float(np.max(np.linalg.norm(tri - centre[:, None, :], axis=2)))
@@ -268,6 +272,8 @@ def _crossing(vertices, edges_of, triangles):
     Only edge-triangle pairs whose bounding spheres meet are tested: the rest
     cannot cross.
     """
+    from scipy.spatial import cKDTree
+
     e = _edges(edges_of)
     p0, p1 = vertices[e[:, 0]], vertices[e[:, 1]]
     tri = vertices[triangles]  # (n, 3, 3)
