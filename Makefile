@@ -11,7 +11,7 @@ DESIGNS  := $(wildcard designs/*.toml)
 OUTPUTS  := $(patsubst designs/%.toml,$(OUT)/%.json,$(DESIGNS))
 SOURCES  := $(shell find kirigami_cli -name '*.py')
 
-.PHONY: demo designs test stress lint format bench clean speed-accuracy fig3 golden \
+.PHONY: demo designs test stress lint format bench clean speed-accuracy fig3 golden pictures \
 	shell-refinement fig1-forces validate fidelity engine-fixture
 
 demo: designs
@@ -68,6 +68,16 @@ golden: $(STAMP)
 speed-accuracy: $(STAMP)
 	mkdir -p $(OUT)
 	$(BIN)/python bench/speed_accuracy.py $(OUT)/speed-accuracy
+
+# The README's pictures, made with its commands into out/ (about a minute: two are
+# 3D predictions); copy them to docs/ on purpose: out/droplet.png is
+# docs/droplet-precursor.png, out/droplet-pred.png docs/droplet-predicted.png,
+# out/fig1-circle-pred.png docs/circle-shell.png, out/wave-pred.png docs/wave-shell.png.
+pictures: $(STAMP)
+	$(BIN)/kirigami design designs/droplet.toml --format png -o $(OUT) -q
+	$(BIN)/kirigami predict designs/droplet.toml --format png -o $(OUT) -q
+	$(BIN)/kirigami predict designs/fig1/circle.toml --strain 0.3 --model shell --format png -o $(OUT) -q
+	$(BIN)/kirigami predict designs/wave.toml --strain 0.2 --model shell --format png -o $(OUT) -q
 
 # Fig. 3 of the paper: normalised K at the centre against k_bo and eps, and the
 # |dK/K_max| vs |dk_b/k_bo| slope (printed).

@@ -1,18 +1,23 @@
 """The README's method comparison: eps_re, shape error and time per method and target.
 
-Run:  .venv/bin/python bench/methods_table.py [TARGET.toml ...]   (default: the targets in designs/)
+Run:  .venv/bin/python bench/methods_table.py [--verify-model shell] [--repeats N]
+          [TARGET.toml ...]   (default: the targets in designs/)
 
-Prints a Markdown table. Shape error: the energy-model prediction of the design's
-own precursor at its own eps_re against the target: the surface distance (the
-headline, % of length) and its parts, the backbone, outline and cross-section
-deviations (mm). Time: in-process design time of the method, verification
-included, median of 3 runs, and as a ratio to the affine method's in the same run.
+Prints a Markdown table. Shape error: the prediction of the design's own
+precursor at its own eps_re against the target, by the energy model (default) or
+the 3D model (``--verify-model shell``; optimize then also corrects against it):
+the surface distance (the headline, % of length) and its parts, the backbone,
+outline and cross-section deviations (mm). Time: in-process design time of the
+method, verification included, median of the repeats (default 3; 1 with the 3D
+model), and as a ratio to the affine method's in the same run. ``auto`` tries
+affine, local and optimize in turn, stops at the first within the default
+tolerance (3 % surface distance), else keeps the closest.
 """
 
 from __future__ import annotations
 
+import argparse
 import statistics
-import sys
 import time
 from pathlib import Path
 
@@ -25,7 +30,13 @@ ROOT = Path(__file__).resolve().parent.parent
 
 
 def main() -> None:
-    paths = [Path(p) for p in sys.argv[1:]] or sorted((ROOT / "designs").glob("*.toml"))
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("targets", nargs="*", type=Path)
+    parser.add_argument("--verify-model", default="energy", choices=("energy", "shell"))
+    parser.add_argument("--repeats", type=int, default=None)
+    args = parser.parse_args()
+    paths = args.targets or sorted((ROOT / "designs").glob("*.toml"))
+    repeats = args.repeats or (3 if args.verify_model == "energy" else 1)
     print(
         "| target | method | eps_re | surface (mm, % of length) | backbone / outline / "
         "cross-sections (mm) | time (s) | time / affine |"
@@ -36,12 +47,12 @@ def main() -> None:
         if isinstance(target, PrecursorSpec):
             continue  # a sheet laid out as it is (the wave): no inverse method to compare
         base = None
-        for method in ("affine", "local", "optimize"):
+        for method in ("affine", "local", "optimize", "auto"):
             times = []
             try:
-                for _ in range(3):
+                for _ in range(repeats):
                     t0 = time.perf_counter()
-                    d = make_design(target, Options(method=method))
+                    d = make_design(target, Options(method=method, verify_model=args.verify_model))
                     times.append(time.perf_counter() - t0)
             except DesignError as exc:
                 print(f"| {path.stem} | {method} | refused: {str(exc)[:70]}... | | | | |")
@@ -49,8 +60,9 @@ def main() -> None:
             t = statistics.median(times)
             base = base or t
             e = d.verification.error
+            label = method if method != "auto" else f"auto ({d.mapping.method})"
             print(
-                f"| {path.stem} | {method} | {d.mapping.eps_re:.4f} | {e.surface_max:.2f} "
+                f"| {path.stem} | {label} | {d.mapping.eps_re:.4f} | {e.surface_max:.2f} "
                 f"({e.score:.2f} %) | {e.backbone_max:.2f} / {e.boundary_max:.2f} / "
                 f"{e.cross_section_max:.2f} | {t:.3f} | {t / base:.1f} |",
                 flush=True,

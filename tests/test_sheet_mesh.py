@@ -82,3 +82,34 @@ def test_a_sheet_a_vertical_line_crosses_twice_is_refused():
     p = build_precursor(outline, ribbon_width=1.5, cut_width=0.2, boundary_width=0.75)
     with pytest.raises(MethodRefused, match="crosses this outline 2 times"):
         mesh_precursor(p, 1)
+
+
+def test_a_sheet_of_stacked_units_is_meshed_round_every_slot():
+    from pathlib import Path
+
+    from kirigami_cli.design.pipeline import make_precursor_design
+    from kirigami_cli.io.documents import load_document
+
+    p = make_precursor_design(
+        load_document(Path(__file__).parent.parent / "designs" / "gripper.toml")
+    ).precursor
+    assert p.stacked and len({round(s.x, 9) for s in p.slits}) < len(p.slits)
+    mesh = mesh_precursor(p, 1)
+    tris = shapely.polygons(mesh.vertices[mesh.triangles])
+    covered = shapely.union_all(tris)
+    mat = material(p)
+    assert covered.symmetric_difference(mat).area < 2e-3 * mat.area
+    assert mesh.area == pytest.approx(covered.area, rel=1e-9)
+    # every vertex is used (the 3D model's Hessian needs each on its diagonal)
+    assert np.array_equal(np.unique(mesh.triangles), np.arange(len(mesh.vertices)))
+    # each ribbon's centre line and triangles lie in its own unit
+    centroid = mesh.vertices[mesh.triangles].mean(axis=1)
+    for ribbon, line in zip(p.ribbons, mesh.centre_lines, strict=True):
+        unit = shapely.Polygon(p.stacked_units[ribbon.unit])
+        pts = mesh.vertices[line]
+        assert pts[0, 1] == pytest.approx(ribbon.y_start)
+        assert pts[-1, 1] == pytest.approx(ribbon.y_end)
+        assert all(unit.covers(shapely.Point(q)) for q in pts)
+        mine = centroid[mesh.ribbon_of == ribbon.index]
+        assert mine.size and np.all(np.abs(mine[:, 0] - ribbon.x) < 0.5 * ribbon.width)
+        assert np.all((mine[:, 1] > ribbon.y_start) & (mine[:, 1] < ribbon.y_end))

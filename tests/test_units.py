@@ -2,7 +2,7 @@
 
 import numpy as np
 import pytest
-from shapely.geometry import Polygon
+from shapely.geometry import LineString, Polygon
 
 from kirigami_cli.geometry.precursor import build_precursor
 from kirigami_cli.geometry.units import joined_outline, lay_out_units
@@ -68,3 +68,71 @@ def test_ribbon_pop_follows_the_units_and_leaves_the_joints_to_the_mechanics():
     expect = np.select([laid.unit_of_ribbon == 0, laid.unit_of_ribbon == 1], [1, -1], default=0)
     np.testing.assert_array_equal(pop, expect)
     assert set(pop[laid.unit_of_ribbon < 0]) == {0}
+
+
+# -- units stacked along Y -------------------------------------------------------
+
+
+def gripper_units():
+    """The bundled gripper's three units: circles below and above a biconcave bridge."""
+    from pathlib import Path
+
+    from kirigami_cli.io.documents import load_document
+
+    spec = load_document(Path(__file__).parent.parent / "designs" / "gripper.toml")
+    return spec.outline, [u.outline for u in spec.units], spec
+
+
+def test_stacked_units_share_one_slit_grid_and_keep_their_own_families():
+    from kirigami_cli.geometry.precursor import inner_region
+    from kirigami_cli.geometry.units import lay_out_stack
+
+    outline, units, spec = gripper_units()
+    assert spec.arrange == "drawn"
+    sheet = dict(SHEET, boundary_width=spec.sheet.boundary_width)
+    laid = lay_out_stack(outline, units, **sheet)
+    p = laid.precursor
+    assert p.stacked and len(p.stacked_units) == 3
+    pitch = sheet["ribbon_width"] + sheet["cut_width"]
+    xs = np.array(sorted({round(s.x, 9) for s in p.slits}))
+    # one grid: every slit X is on it, and units above one another share it
+    np.testing.assert_allclose(np.diff(xs), pitch, rtol=1e-9)
+    by_unit = [{round(s.x, 9) for s in p.slits if s.unit == k} for k in range(3)]
+    assert by_unit[0] & by_unit[1] & by_unit[2]
+    for k, unit in enumerate(units):
+        inner = inner_region(Polygon(unit), sheet["boundary_width"])
+        for s in (s for s in p.slits if s.unit == k):
+            # inside its own unit's inner region, its ends on that region's edge
+            assert inner.buffer(1e-6).contains(LineString([(s.x, s.y_start), (s.x, s.y_end)]))
+    # ribbons come unit by unit, each between two of its own unit's slits
+    np.testing.assert_array_equal(laid.unit_of_ribbon, [r.unit for r in p.ribbons])
+    assert list(laid.unit_of_ribbon) == sorted(laid.unit_of_ribbon)
+    for r in p.ribbons:
+        own = [s.x for s in p.slits if s.unit == r.unit]
+        assert any(a < r.x < b for a, b in zip(own[:-1], own[1:], strict=True))
+        assert r.width == pytest.approx(sheet["ribbon_width"])
+
+
+def test_stacked_units_are_joined_by_one_band_where_they_meet():
+    from kirigami_cli.geometry.units import lay_out_stack
+
+    outline, units, spec = gripper_units()
+    w_b = spec.sheet.boundary_width
+    p = lay_out_stack(outline, units, **dict(SHEET, boundary_width=w_b)).precursor
+    # on the middle line the circles' slits and the bridge's stop short of each
+    # other by the shared band, 1 mm: no slit runs from one unit into the next
+    middle = sorted((s for s in p.slits if abs(s.x - 0.0) < 1e-6), key=lambda s: s.y_start)
+    assert [s.unit for s in middle] == [0, 1, 2]
+    gaps = [b.y_start - a.y_end for a, b in zip(middle[:-1], middle[1:], strict=True)]
+    assert gaps == pytest.approx([w_b, w_b], abs=1e-3)  # the arcs are sampled polylines
+
+
+def test_a_stacked_unit_without_room_for_two_slits_is_refused():
+    from kirigami_cli.errors import DesignError
+    from kirigami_cli.geometry.units import lay_out_stack
+
+    low = rectangle(0.0, width=30.0)
+    tiny = rectangle(13.0, width=3.0, half_height=4.0) + [0.0, 15.25]
+    ring = joined_outline([low, tiny])
+    with pytest.raises(DesignError, match="unit 2 of the stack has room for"):
+        lay_out_stack(ring, [low, tiny], **SHEET)

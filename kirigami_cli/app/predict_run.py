@@ -342,13 +342,21 @@ def run_prediction(
             raise InputError(f"{what} has no design strain: give one", field="strain")
         strains = [src.design_strain]
     chosen = model
+    planar = src.all_up and not src.precursor.stacked
     if model == "auto":
-        # the planar models pop every ribbon up: a sheet that sets sides needs the 3D one
-        chosen = pick_model(tolerance) if src.all_up else "shell"
+        # the planar models pop every ribbon up between one pair of boundary halves:
+        # a sheet that sets sides, or stacks units, needs the 3D one
+        chosen = pick_model(tolerance) if planar else "shell"
     if chosen != "shell" and not src.all_up:
         raise InputError(
             f"this sheet sets ribbons to pop down or leaves them to the mechanics, and "
             f"the {chosen} model pops every ribbon up: use --model shell",
+            field="model",
+        )
+    if chosen != "shell" and src.precursor.stacked:
+        raise InputError(
+            f"this sheet stacks units along Y, each with its own slits and band, and the "
+            f"{chosen} model has one boundary round one slit family: use --model shell",
             field="model",
         )
     kwargs: dict[str, Any] = {

@@ -31,7 +31,7 @@ from kirigami_cli.design.refusals import (
 from kirigami_cli.design.target import PrecursorSpec, Sheet, Target
 from kirigami_cli.errors import ConvergenceError, DesignError, InputError, MethodRefused
 from kirigami_cli.geometry.precursor import Precursor, build_precursor, inner_region
-from kirigami_cli.geometry.units import lay_out_units
+from kirigami_cli.geometry.units import lay_out_stack, lay_out_units
 from kirigami_cli.mechanics import elastica
 
 if TYPE_CHECKING:
@@ -412,7 +412,8 @@ def make_precursor_design(spec: PrecursorSpec) -> Design:
     pop = None
     units_report = []
     if spec.units:
-        laid = lay_out_units(spec.outline, [u.outline for u in spec.units], **layout)
+        arrange = lay_out_units if spec.arrange == "row" else lay_out_stack
+        laid = arrange(spec.outline, [u.outline for u in spec.units], **layout)
         precursor = laid.precursor
         pop = tuple(int(p) for p in laid.ribbon_pop([u.pop for u in spec.units]))
         side = {1: "up", -1: "down", 0: "auto"}
@@ -423,6 +424,10 @@ def make_precursor_design(spec: PrecursorSpec) -> Design:
                     "x_range_mm": [
                         float(unit.outline[:, 0].min()),
                         float(unit.outline[:, 0].max()),
+                    ],
+                    "y_range_mm": [
+                        float(unit.outline[:, 1].min()),
+                        float(unit.outline[:, 1].max()),
                     ],
                     "pop": side[unit.pop],
                     "ribbons": [int(r) for r in np.flatnonzero(laid.unit_of_ribbon == k)],
@@ -439,6 +444,7 @@ def make_precursor_design(spec: PrecursorSpec) -> Design:
     }
     if spec.units:
         report["units"] = units_report
+        report["arrange"] = spec.arrange
     return Design(spec, None, precursor, report, ribbon_pop=pop)
 
 

@@ -95,8 +95,11 @@ class PrecursorSpec:
         multi-unit sheet, the units' union.
     sheet : Sheet
     units : tuple of UnitSpec
-        The units side by side along X, each with its own slit family; empty for
-        a sheet of one outline.
+        The units, each with its own slit family; empty for a sheet of one outline.
+    arrange : {"row", "column", "drawn"}
+        The units side by side along X (``row``), stacked along Y (``column``) or
+        where they are drawn (``drawn``); but in a row each unit has its own slit
+        family and band (``Precursor.stacked_units``).
     """
 
     name: str
@@ -104,3 +107,4 @@ class PrecursorSpec:
     outline: np.ndarray = field(repr=False)
     sheet: Sheet
     units: tuple[UnitSpec, ...] = ()
+    arrange: str = "row"

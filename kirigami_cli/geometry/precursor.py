@@ -31,12 +31,15 @@ class Slit:
         X of the slit's centre line (mm).
     y_start, y_end : float
         Y of its two ends, ``y_start < y_end`` (mm).
+    unit : int
+        The stacked unit whose slit family it belongs to (0 with one family).
     """
 
     index: int
     x: float
     y_start: float
     y_end: float
+    unit: int = 0
 
     @property
     def length(self) -> float:
@@ -58,6 +61,8 @@ class Ribbon:
         Where the centre line meets the inner edge of the boundary ribbon (mm).
     width : float
         Ribbon width along X (mm): slit pitch minus cut width.
+    unit : int
+        The stacked unit it belongs to (0 with one slit family).
     """
 
     index: int
@@ -65,6 +70,7 @@ class Ribbon:
     y_start: float
     y_end: float
     width: float
+    unit: int = 0
 
     @property
     def length(self) -> float:
@@ -81,9 +87,13 @@ class Precursor:
     outline : ndarray, shape (n, 2)
         Closed outer boundary, counter-clockwise, first point not repeated (mm).
     slits : tuple of Slit
-        Cuts sorted by X.
+        Cuts sorted by X (then Y).
     ribbon_width, cut_width, boundary_width : float
         Sheet parameters (mm) the slits were laid out with.
+    stacked_units : tuple of ndarray, shape (k, 2)
+        Outlines of units stacked along Y, each with its own slit family
+        (``Slit.unit``) and its own boundary band; empty for one slit family
+        across the whole sheet.
     """
 
     outline: np.ndarray = field(repr=False)
@@ -91,6 +101,12 @@ class Precursor:
     ribbon_width: float
     cut_width: float
     boundary_width: float
+    stacked_units: tuple[np.ndarray, ...] = field(default=(), repr=False)
+
+    @property
+    def stacked(self) -> bool:
+        """Whether the sheet has units stacked along Y (several slit families)."""
+        return len(self.stacked_units) > 0
 
     @property
     def polygon(self) -> Polygon:
@@ -117,21 +133,36 @@ class Precursor:
 
     @property
     def ribbons(self) -> tuple[Ribbon, ...]:
-        """The discrete ribbons between consecutive slits."""
-        inner = inner_region(self.polygon, self.boundary_width)
+        """The discrete ribbons between consecutive slits (of one unit, unit by
+        unit, where units are stacked), attached where their centre line meets
+        the inner edge of the boundary band (the unit's own band)."""
+        families = (
+            [(0, self.polygon, self.slits)]
+            if not self.stacked
+            else [
+                (k, Polygon(unit), tuple(s for s in self.slits if s.unit == k))
+                for k, unit in enumerate(self.stacked_units)
+            ]
+        )
         out: list[Ribbon] = []
-        for a, b in zip(self.slits[:-1], self.slits[1:], strict=True):
-            x = 0.5 * (a.x + b.x)
-            span = _vertical_span(inner, x)
-            if span is None:
-                continue
-            out.append(Ribbon(len(out), x, span[0], span[1], b.x - a.x - self.cut_width))
+        for unit, region, slits in families:
+            inner = inner_region(region, self.boundary_width)
+            for a, b in zip(slits[:-1], slits[1:], strict=True):
+                x = 0.5 * (a.x + b.x)
+                span = vertical_span(inner, x)
+                if span is None:
+                    continue
+                width = b.x - a.x - self.cut_width
+                out.append(Ribbon(len(out), x, span[0], span[1], width, unit))
         return tuple(out)
 
     def moved(self, dx: float, dy: float) -> Precursor:
         """The same sheet moved by ``(dx, dy)`` (mm)."""
-        slits = tuple(Slit(s.index, s.x + dx, s.y_start + dy, s.y_end + dy) for s in self.slits)
-        return replace(self, outline=self.outline + [dx, dy], slits=slits)
+        slits = tuple(
+            Slit(s.index, s.x + dx, s.y_start + dy, s.y_end + dy, s.unit) for s in self.slits
+        )
+        units = tuple(u + [dx, dy] for u in self.stacked_units)
+        return replace(self, outline=self.outline + [dx, dy], slits=slits, stacked_units=units)
 
     def inset(self, distance: float) -> Precursor:
         """The outline moved ``distance`` (mm) inwards, mitre-joined as the laser
@@ -155,6 +186,37 @@ class Precursor:
         return float(self.polygon.exterior.length + sum(s.length for s in self.slits))
 
 
+def slit_grid(inner: Polygon, ribbon_width: float, cut_width: float) -> np.ndarray:
+    """X of the slits at a constant pitch, centred on ``inner``'s X-extent (mm).
+
+    At least one ribbon width of material is left between the inner edge and the
+    first / last slit, so the end ribbons are as wide as the others.
+
+    Raises
+    ------
+    DesignError
+        If not even one slit fits.
+    InputError
+        If more than :data:`MAX_SLITS` would.
+    """
+    x_lo, _, x_hi, _ = inner.bounds
+    pitch = ribbon_width + cut_width
+    usable = (x_hi - x_lo) - 2.0 * ribbon_width - cut_width
+    if usable < 0:
+        raise DesignError(
+            f"the sheet is too short along X ({x_hi - x_lo:.3g} mm inside the boundary "
+            f"ribbon) for ribbons {ribbon_width:g} mm wide"
+        )
+    n_slits = int(math.floor(usable / pitch + 1e-9)) + 1
+    if n_slits > MAX_SLITS:
+        raise InputError(
+            f"the layout needs {n_slits} slits (limit {MAX_SLITS}); use wider ribbons",
+            field="sheet.ribbon_width",
+        )
+    centre = 0.5 * (x_lo + x_hi)
+    return centre + (np.arange(n_slits) - 0.5 * (n_slits - 1)) * pitch
+
+
 def inner_region(outline: Polygon, boundary_width: float) -> Polygon:
     """Region of the sheet farther than ``boundary_width`` from the outline."""
     inner = outline.buffer(-boundary_width, join_style="mitre", mitre_limit=10.0)
@@ -170,7 +232,7 @@ def inner_region(outline: Polygon, boundary_width: float) -> Polygon:
     return inner
 
 
-def _vertical_span(region: Polygon, x: float) -> tuple[float, float] | None:
+def vertical_span(region: Polygon, x: float) -> tuple[float, float] | None:
     """(y_min, y_max) where the line X = x crosses ``region``, or None if it misses."""
     y0, y1 = region.bounds[1] - 1.0, region.bounds[3] + 1.0
     cut = region.intersection(LineString([(x, y0), (x, y1)]))
@@ -234,29 +296,12 @@ def build_precursor(
     if min_slit_length is None:
         min_slit_length = ribbon_width
     inner = inner_region(polygon, boundary_width)
-    x_lo, _, x_hi, _ = inner.bounds
-    pitch = ribbon_width + cut_width
-    # Leave at least one ribbon width of material between the inner edge and the
-    # first / last slit, so the end ribbons are as wide as the others.
-    usable = (x_hi - x_lo) - 2.0 * ribbon_width - cut_width
-    if usable < 0:
-        raise DesignError(
-            f"the sheet is too short along X ({x_hi - x_lo:.3g} mm inside the boundary "
-            f"ribbon) for ribbons {ribbon_width:g} mm wide"
-        )
-    n_slits = int(math.floor(usable / pitch + 1e-9)) + 1
-    if n_slits > MAX_SLITS:
-        raise InputError(
-            f"the layout needs {n_slits} slits (limit {MAX_SLITS}); use wider ribbons",
-            field="sheet.ribbon_width",
-        )
-    centre = 0.5 * (x_lo + x_hi)
-    xs = centre + (np.arange(n_slits) - 0.5 * (n_slits - 1)) * pitch
+    xs = slit_grid(inner, ribbon_width, cut_width)
     if slit_x is not None:
         xs, min_slit_length = np.asarray(slit_x, float), GEOM_TOL
     slits: list[Slit] = []
     for x in xs:
-        span = _vertical_span(inner, float(x))
+        span = vertical_span(inner, float(x))
         if span is None or span[1] - span[0] < min_slit_length:
             continue
         slits.append(Slit(len(slits), float(x), span[0], span[1]))

@@ -221,30 +221,37 @@ def mesh_precursor(
     if layers < 1:
         raise ValueError("band_layers must be >= 1")
     poly = precursor.polygon
-    inner = inner_region(poly, precursor.boundary_width)
+    # every unit's inner region: one for a single slit family, one per stacked unit
+    regions = [Polygon(u) for u in precursor.stacked_units] or [poly]
+    inners = [inner_region(r, precursor.boundary_width) for r in regions]
     w_d, half_cut = precursor.ribbon_width, 0.5 * precursor.cut_width
     across = w_d / (2 * refinement)
     along = w_d / refinement
     band_step = precursor.boundary_width / layers
     x0, _, x1, _ = precursor.bounds
     slits = precursor.slits
+    # the slits by grid position (stacked units' slits share X), at their exact X
+    at: dict[float, list] = {}
+    for s in slits:
+        at.setdefault(_key(s.x), []).append(s)
+    grid = sorted(group[0].x for group in at.values())
 
     # vertex lines: outline extremes, slot edges, ribbon sub-columns, cap columns
     # the left cap from its inner edge outwards, so both caps are laid out alike
-    xs: list[float] = list(_cap_lines(poly, slits[0].x - half_cut, x0, -across)[::-1])
+    xs: list[float] = list(_cap_lines(poly, grid[0] - half_cut, x0, -across)[::-1])
     kinds: list[object] = [None] * len(xs)
-    kinds[-1] = ("slot", 0, "left")
-    for k, s in enumerate(slits):
-        xs.append(s.x + half_cut)
-        kinds.append(("slot", k, "right"))
-        if k + 1 < len(slits):
-            nxt = slits[k + 1].x - half_cut
-            inner_xs = np.linspace(s.x + half_cut, nxt, 2 * refinement + 1)[1:-1]
+    kinds[-1] = ("slot", _key(grid[0]), "left")
+    for k, g in enumerate(grid):
+        xs.append(g + half_cut)
+        kinds.append(("slot", _key(g), "right"))
+        if k + 1 < len(grid):
+            nxt = grid[k + 1] - half_cut
+            inner_xs = np.linspace(g + half_cut, nxt, 2 * refinement + 1)[1:-1]
             xs.extend(inner_xs)
             kinds.extend([None] * inner_xs.size)
             xs.append(nxt)
-            kinds.append(("slot", k + 1, "left"))
-    tail = _cap_lines(poly, slits[-1].x + half_cut, x1, across)[1:]
+            kinds.append(("slot", _key(grid[k + 1]), "left"))
+    tail = _cap_lines(poly, grid[-1] + half_cut, x1, across)[1:]
     xs.extend(tail)
     kinds.extend([None] * tail.size)
 
@@ -258,16 +265,16 @@ def mesh_precursor(
             if span is None:
                 raise ValueError(f"line X = {x} misses the outline")
         lo, hi = span
-        ispan: tuple[float, float] | None
-        if isinstance(kind, tuple):
-            ispan = (slits[kind[1]].y_start, slits[kind[1]].y_end)
-        else:
-            ispan = _span(inner, x) if inner.bounds[0] < x < inner.bounds[2] else None
-        if ispan is None or ispan[1] - ispan[0] <= band_step:
-            ys = _line_ys([(lo, hi, band_step)])
-        else:
-            ilo, ihi = ispan
-            ys = _line_ys([(lo, ilo, band_step), (ilo, ihi, along), (ihi, hi, band_step)])
+        pieces = [(lo, band_step)]  # (y up to which, step), bottom to top
+        for ilo, ihi in _material_spans(kind, at, precursor.stacked, inners, x):
+            if ihi - ilo > band_step:
+                pieces += [(ilo, band_step), (ihi, along)]
+        pieces.append((hi, band_step))
+        breaks, y = [], lo
+        for top, step in pieces[1:]:
+            breaks.append((y, top, step))
+            y = top
+        ys = _line_ys(breaks)
         pts = np.column_stack([np.full(ys.size, x), ys])
         points.append(pts)
         lines.append(np.arange(count, count + ys.size))
@@ -286,10 +293,13 @@ def mesh_precursor(
             and kl[2] == "left"
             and kr[2] == "right"
         ):
-            s = slits[kl[1]]
+            # across a slot (or the slots of stacked units): the material between them
             yl, yr = verts[left, 1], verts[right, 1]
-            tris += _zip(left[yl <= s.y_start], right[yr <= s.y_start], verts, west)
-            tris += _zip(left[yl >= s.y_end], right[yr >= s.y_end], verts, west)
+            cuts = sorted(at[kl[1]], key=lambda s: s.y_start)
+            bounds = [-np.inf] + [v for s in cuts for v in (s.y_start, s.y_end)] + [np.inf]
+            for a, b in zip(bounds[::2], bounds[1::2], strict=True):
+                keep_l, keep_r = (yl >= a) & (yl <= b), (yr >= a) & (yr <= b)
+                tris += _zip(left[keep_l], right[keep_r], verts, west)
         else:
             tris += _zip(left, right, verts, west)
     tri = np.asarray(tris, dtype=np.int64)
@@ -307,7 +317,7 @@ def mesh_precursor(
     rib_x = []
     by_x = {round(float(x), 9): k for k, x in enumerate(xs)}
     for r in ribbons:
-        a, b = _neighbour_slits(slits, r.x)
+        a, b = _neighbour_slits(slits, r.x, r.unit)
         y_lo, y_hi = max(a.y_start, b.y_start), min(a.y_end, b.y_end)
         inside = (
             (centroid[:, 0] > a.x + half_cut)
@@ -329,8 +339,34 @@ def mesh_precursor(
     )
 
 
-def _neighbour_slits(slits, x):
-    for a, b in zip(slits[:-1], slits[1:], strict=True):
+def _key(x: float) -> float:
+    """A slit X as a dictionary key: stacked units' slits on one grid line agree to
+    rounding."""
+    return round(float(x), 9)
+
+
+def _material_spans(kind, at, stacked, inners, x):
+    """Y intervals of the line X = x finely divided, bottom to top: on a slot's
+    edge line the slots' own spans (each stacked unit's slot, or the inner span of
+    a unit without a slot there), elsewhere the units' inner spans."""
+    spans = []
+    for k, inner in enumerate(inners):
+        if isinstance(kind, tuple):
+            own = [s for s in at[kind[1]] if not stacked or s.unit == k]
+            if own:
+                spans += [(s.y_start, s.y_end) for s in own]
+                continue
+        if inner.bounds[0] < x < inner.bounds[2]:
+            got = _span(inner, x)
+            if got is not None:
+                spans.append(got)
+    return sorted(spans)
+
+
+def _neighbour_slits(slits, x, unit=0):
+    """The slits of ``unit`` either side of X = x."""
+    own = [s for s in slits if s.unit == unit]
+    for a, b in zip(own[:-1], own[1:], strict=True):
         if a.x < x < b.x:
             return a, b
     raise ValueError(f"no slit pair around X = {x}")

@@ -1,10 +1,16 @@
-"""Multi-unit sheets: units side by side along X, each with its own slit family.
+"""Multi-unit sheets: units side by side along X, or stacked along Y.
 
-Each unit's slits are laid in its own outline by the single-sheet rules
+Side by side (:func:`lay_out_units`), each unit's slits are laid in its own
+outline by the single-sheet rules
 (:func:`~kirigami_cli.geometry.precursor.build_precursor`); the sheet is the
 units' union, whose neighbouring units share one boundary band. The material
 between the last slit of one unit and the first of the next is a ribbon of the
 sheet too (a wide one: the joint), attached to the band like the others.
+
+Stacked (:func:`lay_out_stack`), the units share one slit grid along X (one
+pitch, so the slits of units above one another line up) and each keeps the
+grid's slits that cross its own inner region: every unit has its own slit
+family and its own band, and a shared band where two units meet.
 Coordinates in mm, X the stretch axis.
 """
 
@@ -17,9 +23,16 @@ from shapely.geometry import Polygon
 from shapely.ops import unary_union
 
 from kirigami_cli.geometry.outline import ccw_ring
-from kirigami_cli.geometry.precursor import Precursor, build_precursor
+from kirigami_cli.geometry.precursor import (
+    Precursor,
+    Slit,
+    build_precursor,
+    inner_region,
+    slit_grid,
+    vertical_span,
+)
 
-__all__ = ["UnitLayout", "joined_outline", "lay_out_units"]
+__all__ = ["UnitLayout", "joined_outline", "lay_out_stack", "lay_out_units"]
 
 
 def joined_outline(outlines: list[np.ndarray]) -> np.ndarray | None:
@@ -113,3 +126,60 @@ def lay_out_units(
         a, b = by_x[round(left, 9)], by_x[round(right, 9)]
         units.append(a if a == b else -1)
     return UnitLayout(sheet, np.asarray(units, dtype=np.int64))
+
+
+def lay_out_stack(
+    outline: np.ndarray,
+    unit_outlines: list[np.ndarray],
+    *,
+    ribbon_width: float,
+    cut_width: float,
+    boundary_width: float,
+    min_slit_length: float | None = None,
+) -> UnitLayout:
+    """Lay one slit grid across units stacked along Y (or placed as drawn), each
+    keeping the grid's slits inside its own inner region.
+
+    Arguments as for :func:`lay_out_units` (the units in any order); the result's
+    precursor has ``stacked_units``, and ribbons numbered unit by unit.
+
+    Raises
+    ------
+    DesignError
+        If a unit has no room for two slits.
+    """
+    from kirigami_cli.errors import DesignError
+
+    if min_slit_length is None:
+        min_slit_length = ribbon_width
+    # one grid across the whole sheet, centred as a single sheet's; each unit keeps
+    # the slits that leave a ribbon width inside its own band at either end
+    xs = slit_grid(inner_region(Polygon(outline), boundary_width), ribbon_width, cut_width)
+    margin = ribbon_width + 0.5 * cut_width - 1e-9
+    cuts: list[tuple[float, float, float, int]] = []
+    for k, unit in enumerate(unit_outlines):
+        inner = inner_region(Polygon(unit), boundary_width)
+        lo, _, hi, _ = inner.bounds
+        own = 0
+        for x in xs[(xs >= lo + margin) & (xs <= hi - margin)]:
+            span = vertical_span(inner, float(x))
+            if span is not None and span[1] - span[0] >= min_slit_length:
+                cuts.append((float(x), span[0], span[1], k))
+                own += 1
+        if own < 2:
+            raise DesignError(
+                f"unit {k + 1} of the stack has room for {own} slit(s) on the sheet's grid, "
+                "fewer than two; make it wider or the ribbons narrower"
+            )
+    cuts.sort(key=lambda c: (c[0], c[1]))
+    slits = tuple(Slit(i, x, a, b, k) for i, (x, a, b, k) in enumerate(cuts))
+    sheet = Precursor(
+        outline=ccw_ring(Polygon(outline)),
+        slits=slits,
+        ribbon_width=ribbon_width,
+        cut_width=cut_width,
+        boundary_width=boundary_width,
+        stacked_units=tuple(ccw_ring(Polygon(u)) for u in unit_outlines),
+    )
+    units = np.array([r.unit for r in sheet.ribbons], dtype=np.int64)
+    return UnitLayout(sheet, units)

@@ -497,8 +497,9 @@ def read_dxf_sheet(
                 f"slits {labels[a]} and {labels[b]} are the same slit drawn twice; delete one"
             )
         raise InputError(
-            f"slits {labels[a]} and {labels[b]} lie on one line; only one "
-            "slit per line is supported"
+            f"slits {labels[a]} and {labels[b]} lie on one line; a DXF is read with one "
+            "slit per line (units stacked along Y cannot be told apart in a drawing: "
+            "predict the sheet's .toml file)"
         )
     if not (math.isfinite(cut_width) and cut_width >= 0.0):
         raise InputError(f"cut_width must be >= 0 (got {cut_width!r})", field="cut_width")

@@ -23,7 +23,7 @@ from kirigami_cli.io.target_file import (
 from kirigami_cli.limits import MAX_SIZE, MAX_UNITS
 from kirigami_cli.tolerances import JOIN_TOL
 
-__all__ = ["POP_SIDES", "is_precursor_file", "parse_precursor"]
+__all__ = ["ARRANGEMENTS", "POP_SIDES", "is_precursor_file", "parse_precursor"]
 
 
 def is_precursor_file(data: dict) -> bool:
@@ -33,7 +33,9 @@ def is_precursor_file(data: dict) -> bool:
 
 def parse_precursor(data: dict, *, base: Path, default_name: str) -> PrecursorSpec:
     """Validate a ``[precursor]`` document: its outline as a closed curve or an upper
-    half, or ``units``, a row of such outlines side by side along X.
+    half, or ``units``, such outlines side by side along X (``arrange = "row"``,
+    the default), stacked along Y (``arrange = "column"``) or placed as drawn
+    (``arrange = "drawn"``: each overlapping its neighbours by the band width).
 
     Raises
     ------
@@ -45,39 +47,52 @@ def parse_precursor(data: dict, *, base: Path, default_name: str) -> PrecursorSp
     table = root.table("precursor")
     sheet = _sheet(root.table("sheet"))
     units: tuple[UnitSpec, ...] = ()
+    arrange = table.string("arrange", "row")
+    if arrange not in ARRANGEMENTS:
+        raise InputError(
+            f"must be one of {', '.join(ARRANGEMENTS)}, not '{arrange}'",
+            field="precursor.arrange",
+        )
     if table.has("units"):
-        units = _units(table, base, samples, sheet.boundary_width)
+        units = _units(table, base, samples, sheet.boundary_width, arrange)
         ring = joined_outline([u.outline for u in units])
         if ring is None:
             raise InputError(
-                "neighbouring units must share an edge (each unit's left end overlaps "
-                "the previous one's right end by the boundary width): these do not join "
-                "into one sheet",
+                "neighbouring units must share an edge (each unit overlaps the previous "
+                "one by the boundary width): these do not join into one sheet",
                 field="precursor.units",
             )
+    elif arrange != "row":
+        raise InputError("arranges units: give [precursor] units", field="precursor.arrange")
     else:
         ring = _outline_ring(table, base, samples)
     table.finish()
     root.finish()
     if float(np.ptp(ring[:, 0])) > MAX_SIZE:
         raise InputError(f"the sheet is longer than {MAX_SIZE:g} mm", field="precursor")
-    return PrecursorSpec(name, description, ring, sheet, units)
+    return PrecursorSpec(name, description, ring, sheet, units, arrange)
 
+
+#: How units are placed: side by side along X (joined by a wide ribbon), stacked
+#: along Y, or where they are drawn (each with its own slit family, as stacked).
+ARRANGEMENTS = ("row", "column", "drawn")
 
 #: ``pop`` of a unit: the side its ribbons buckle to (0: left to the mechanics).
 POP_SIDES = {"up": 1, "down": -1, "auto": 0}
 
 
-def _units(table: _Table, base: Path, samples: int, boundary_width: float):
-    """The units of a multi-unit sheet, each placed so that its left end overlaps the
-    previous unit's right end by one boundary width: the two bands become one."""
+def _units(table: _Table, base: Path, samples: int, boundary_width: float, arrange: str):
+    """The units of a multi-unit sheet, each placed so that it overlaps the previous
+    unit by one boundary width (the two bands become one): its left end over the
+    previous right end (``row``), or its bottom over the previous top, centred on
+    the first unit's X (``column``)."""
     raw = table.raw("units")
     if not isinstance(raw, list) or not raw:
         raise InputError("must be a non-empty array of units", field=f"{table.path}.units")
     if len(raw) > MAX_UNITS:
         raise InputError(f"at most {MAX_UNITS} units", field=f"{table.path}.units")
     units = []
-    right_end = None
+    right_end = top = x_mid = None
     for i, item in enumerate(raw):
         unit = _Table(item, f"{table.path}.units[{i}]")
         ring = _outline_ring(unit, base, samples)
@@ -87,9 +102,19 @@ def _units(table: _Table, base: Path, samples: int, boundary_width: float):
                 f"must be one of {', '.join(POP_SIDES)}, not '{pop}'", field=unit._name("pop")
             )
         unit.finish()
-        if right_end is not None:
-            ring = ring + np.array([right_end - boundary_width - ring[:, 0].min(), 0.0])
-        right_end = float(ring[:, 0].max())
+        if arrange == "drawn":
+            pass  # in sheet coordinates as given
+        elif arrange == "column":
+            if top is not None:
+                mid = 0.5 * (ring[:, 0].min() + ring[:, 0].max())
+                ring = ring + np.array([x_mid - mid, top - boundary_width - ring[:, 1].min()])
+            else:
+                x_mid = 0.5 * float(ring[:, 0].min() + ring[:, 0].max())
+            top = float(ring[:, 1].max())
+        else:
+            if right_end is not None:
+                ring = ring + np.array([right_end - boundary_width - ring[:, 0].min(), 0.0])
+            right_end = float(ring[:, 0].max())
         units.append(UnitSpec(ring, POP_SIDES[pop]))
     return tuple(units)
 

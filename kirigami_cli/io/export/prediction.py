@@ -86,25 +86,26 @@ def prediction_png(
         ax_front = fig.add_subplot(2, 2, 1)
         for k, other in enumerate(sweep):
             shade = str(0.85 - 0.5 * k / max(len(sweep), 1))
-            pts = other.front_profile()
+            for j, pts in enumerate(_runs(other.front_profile())):
+                ax_front.plot(
+                    pts[:, 0],
+                    pts[:, 1],
+                    "o-",
+                    ms=2,
+                    lw=0.6,
+                    color=shade,
+                    label=f"eps = {other.strain:.3g}" if j == 0 else None,
+                )
+        for j, pts in enumerate(_runs(front)):
             ax_front.plot(
                 pts[:, 0],
                 pts[:, 1],
                 "o-",
-                ms=2,
-                lw=0.6,
-                color=shade,
-                label=f"eps = {other.strain:.3g}",
+                ms=3,
+                lw=1.0,
+                color="tab:orange",
+                label=f"ribbon apexes, eps = {p.strain:.3g}" if j == 0 else None,
             )
-        ax_front.plot(
-            front[:, 0],
-            front[:, 1],
-            "o-",
-            ms=3,
-            lw=1.0,
-            color="tab:orange",
-            label=f"ribbon apexes, eps = {p.strain:.3g}",
-        )
         ax_front.plot(p.boundary[:, 0], np.zeros(len(p.boundary)), ",", color="0.6")
         ax_front.plot([], [], ".", color="0.6", label="boundary band (grip plane z = 0)")
         if target is not None:
@@ -170,3 +171,13 @@ def prediction_png(
         fig.suptitle(str(title), fontsize=10)
 
     return figure_png(draw, (10.0, 7.5), dpi)
+
+
+def _runs(points: np.ndarray) -> list[np.ndarray]:
+    """``points`` (n, 2) split where X jumps back by more than a quarter of their
+    extent: one line per stacked unit, whose ribbons each run left to right (a
+    tilted ribbon's apex may step back a little: no split there)."""
+    if len(points) < 2:
+        return [points]
+    cut = np.flatnonzero(np.diff(points[:, 0]) < -0.25 * np.ptp(points[:, 0])) + 1
+    return np.split(points, cut)
