@@ -355,3 +355,57 @@ def test_a_reports_units_are_checked_where_they_enter(tmp_path, cli, units, mess
     path.write_text(json.dumps(report))
     with pytest.raises(InputError, match=message):
         load_source(path)
+
+
+# ------------------------------------------------------------ units stacked along Y
+
+
+def _mini_face(tmp_path, pops=("up", "down", "down", "up")):
+    """The bundled face at half size (about 20 s in the 3D model): four diamonds."""
+    d, dp = 6.0, 6.0 + 0.5 * math.sqrt(2.0)
+    units = []
+    for (cx, cy), pop in zip([(-d, 0.0), (0.0, -d), (0.0, d), (d, 0.0)], pops, strict=True):
+        pts = [[cx - dp, cy], [cx, cy - dp], [cx + dp, cy], [cx, cy + dp], [cx - dp, cy]]
+        units.append(f'  {{ segments = [{{ type = "polyline", points = {pts} }}], pop = "{pop}" }},')
+    path = tmp_path / "mini_face.toml"
+    path.write_text(
+        'name = "mini_face"\nunits = "mm"\n[precursor]\narrange = "drawn"\nunits = [\n'
+        + "\n".join(units)
+        + '\n]\n[sheet]\nmaterial = "PET"\nthickness = 0.127\nribbon_width = 1.5\n'
+        "cut_width = 0.2\nboundary_width = 1.0\nmin_slit_length = 1.5\n"
+    )
+    return path
+
+
+def test_stacked_units_pop_to_their_set_sides_in_the_3d_model(tmp_path):
+    """The face's character: the units on the stretch axis up, the two beside it
+    down, every ribbon of a unit on its unit's side; flipped, the other way."""
+    for pops, axis_side in ((("up", "down", "down", "up"), 1), (("down", "up", "up", "down"), -1)):
+        run = run_prediction(_mini_face(tmp_path, pops), [0.15], model="shell")
+        ribbons = run.source.precursor.ribbons
+        unit = np.array([r.unit for r in ribbons])
+        assert set(unit) == {0, 1, 2, 3}
+        apex_z = run.last.apex[:, 2]
+        on_axis = np.isin(unit, (0, 3))
+        assert np.all(np.sign(apex_z[on_axis]) == axis_side)
+        assert np.all(np.sign(apex_z[~on_axis]) == -axis_side)
+        assert np.min(np.abs(apex_z)) > 0.2  # tenths of a millimetre at least: not a rounding hair
+
+
+@pytest.mark.parametrize("model", ["kinematic", "energy"])
+def test_the_planar_models_refuse_a_sheet_of_stacked_units(tmp_path, model):
+    path = _mini_face(tmp_path, ("up",) * 4)  # all up: refused for the stacking
+    with pytest.raises(InputError) as refused:
+        run_prediction(path, [0.1], model=model)
+    assert str(refused.value) == (
+        "model: this sheet stacks units along Y, each with its own slits and band, and the "
+        f"{model} model has one boundary round one slit family: use --model shell"
+    )
+    assert run_prediction(path, [0.05], model="auto").model == "shell"
+
+
+def test_a_stacked_sheets_cut_file_says_to_predict_its_toml(tmp_path, cli):
+    path = _mini_face(tmp_path)
+    assert cli("design", path, "-o", tmp_path, "-q").code == 0
+    with pytest.raises(InputError, match=r"lie on one line; a DXF is read with one slit per line"):
+        load_source(tmp_path / "mini_face.json")

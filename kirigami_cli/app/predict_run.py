@@ -188,8 +188,15 @@ class PredictionRun:
                 # the target in the prediction's frame (compare shifts the other way)
                 shape, shift = self.source.target, np.array([self.check.shift_x, 0.0])
                 target = (shape.backbone - shift, shape.upper - shift)
+            units = None
+            if self.source.precursor.stacked:
+                units = np.array([r.unit for r in self.source.precursor.ribbons])
             out[directory / f"{stem}-pred.png"] = prediction_png(
-                self.last, title=title, sweep=self.predictions[:-1], target=target
+                self.last,
+                title=title,
+                sweep=self.predictions[:-1],
+                target=target,
+                ribbon_units=units,
             )
         if "json" in formats:
             # last, listing its siblings: a mixed set of outputs is detectable

@@ -47,6 +47,7 @@ def prediction_png(
     dpi: int = 120,
     sweep: tuple[Prediction, ...] = (),
     target: tuple[np.ndarray, np.ndarray] | None = None,
+    ribbon_units: np.ndarray | None = None,
 ) -> bytes:
     """PNG preview: front, top and side profiles and a 3D view of the surface.
 
@@ -63,6 +64,9 @@ def prediction_png(
     target : (backbone, upper), optional
         The target's backbone (x, z) and upper outline half (x, y), shape (n, 2),
         in the prediction's frame (mm), drawn dashed over the front and top views.
+    ribbon_units : ndarray of int, shape (r,), optional
+        The unit of each ribbon of a sheet of stacked units: the front view draws
+        one line of apexes per unit.
 
     Returns
     -------
@@ -86,7 +90,7 @@ def prediction_png(
         ax_front = fig.add_subplot(2, 2, 1)
         for k, other in enumerate(sweep):
             shade = str(0.85 - 0.5 * k / max(len(sweep), 1))
-            for j, pts in enumerate(_runs(other.front_profile())):
+            for j, pts in enumerate(_runs(other.front_profile(), ribbon_units)):
                 ax_front.plot(
                     pts[:, 0],
                     pts[:, 1],
@@ -96,7 +100,7 @@ def prediction_png(
                     color=shade,
                     label=f"eps = {other.strain:.3g}" if j == 0 else None,
                 )
-        for j, pts in enumerate(_runs(front)):
+        for j, pts in enumerate(_runs(front, ribbon_units)):
             ax_front.plot(
                 pts[:, 0],
                 pts[:, 1],
@@ -173,11 +177,8 @@ def prediction_png(
     return figure_png(draw, (10.0, 7.5), dpi)
 
 
-def _runs(points: np.ndarray) -> list[np.ndarray]:
-    """``points`` (n, 2) split where X jumps back by more than a quarter of their
-    extent: one line per stacked unit, whose ribbons each run left to right (a
-    tilted ribbon's apex may step back a little: no split there)."""
-    if len(points) < 2:
+def _runs(points: np.ndarray, units: np.ndarray | None) -> list[np.ndarray]:
+    """``points`` (r, 2), one per ribbon, split where the ribbons' unit changes."""
+    if units is None or len(units) != len(points):
         return [points]
-    cut = np.flatnonzero(np.diff(points[:, 0]) < -0.25 * np.ptp(points[:, 0])) + 1
-    return np.split(points, cut)
+    return np.split(points, np.flatnonzero(np.diff(units) != 0) + 1)
