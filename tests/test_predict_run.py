@@ -366,7 +366,9 @@ def _mini_face(tmp_path, pops=("up", "down", "down", "up")):
     units = []
     for (cx, cy), pop in zip([(-d, 0.0), (0.0, -d), (0.0, d), (d, 0.0)], pops, strict=True):
         pts = [[cx - dp, cy], [cx, cy - dp], [cx + dp, cy], [cx, cy + dp], [cx - dp, cy]]
-        units.append(f'  {{ segments = [{{ type = "polyline", points = {pts} }}], pop = "{pop}" }},')
+        units.append(
+            f'  {{ segments = [{{ type = "polyline", points = {pts} }}], pop = "{pop}" }},'
+        )
     path = tmp_path / "mini_face.toml"
     path.write_text(
         'name = "mini_face"\nunits = "mm"\n[precursor]\narrange = "drawn"\nunits = [\n'
