@@ -69,15 +69,19 @@ speed-accuracy: $(STAMP)
 	mkdir -p $(OUT)
 	$(BIN)/python bench/speed_accuracy.py $(OUT)/speed-accuracy
 
-# The README's pictures, made with its commands into out/ (about a minute: two are
-# 3D predictions); copy them to docs/ on purpose: out/droplet.png is
-# docs/droplet-precursor.png, out/droplet-pred.png docs/droplet-predicted.png,
-# out/fig1-circle-pred.png docs/circle-shell.png, out/wave-pred.png docs/wave-shell.png.
+# The README's pictures, made with its commands into out/ (about a minute and a
+# half: four are 3D predictions); copy them to docs/ on purpose: out/droplet.png
+# is docs/droplet-precursor.png, out/droplet-pred.png docs/droplet-predicted.png,
+# out/NAME-pred.png docs/NAME-shell.png for NAME = wave, face and gripper, and
+# out/fig1-circle-pred.png docs/circle-shell.png.
 pictures: $(STAMP)
 	$(BIN)/kirigami design designs/droplet.toml --format png -o $(OUT) -q
 	$(BIN)/kirigami predict designs/droplet.toml --format png -o $(OUT) -q
 	$(BIN)/kirigami predict designs/fig1/circle.toml --strain 0.3 --model shell --format png -o $(OUT) -q
 	$(BIN)/kirigami predict designs/wave.toml --strain 0.2 --model shell --format png -o $(OUT) -q
+	$(BIN)/kirigami predict designs/face.toml --strain 0.15 --model shell --format png -o $(OUT) -q
+	$(BIN)/kirigami predict designs/gripper.toml --strain 0.3 --model shell --grip jaw \
+		--format png -o $(OUT) -q
 
 # Fig. 3 of the paper: normalised K at the centre against k_bo and eps, and the
 # |dK/K_max| vs |dk_b/k_bo| slope (printed).

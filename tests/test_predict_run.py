@@ -411,3 +411,30 @@ def test_a_stacked_sheets_cut_file_says_to_predict_its_toml(tmp_path, cli):
     assert cli("design", path, "-o", tmp_path, "-q").code == 0
     with pytest.raises(InputError, match=r"lie on one line; a DXF is read with one slit per line"):
         load_source(tmp_path / "mini_face.json")
+
+
+@pytest.mark.slow
+def test_the_bundled_face_smiles():
+    """designs/face.toml at eps = 0.15 (about 20 s): the units on the axis up, the
+    two beside it down, as the paper's smiling face."""
+    run = run_prediction(DESIGNS / "face.toml", [0.15], model="shell")
+    unit = np.array([r.unit for r in run.source.precursor.ribbons])
+    apex_z = run.last.apex[:, 2]
+    on_axis = np.isin(unit, (0, 3))
+    assert np.all(apex_z[on_axis] > 1.0) and np.all(apex_z[~on_axis] < -1.0)
+
+
+@pytest.mark.slow
+def test_the_bundled_gripper_closes_round_a_saddle():
+    """designs/gripper.toml at eps = 0.3 in jaw grips (about 30 s): the bridge a
+    saddle, both circles folded to the same side, their far ends well below the
+    grip plane (the paper's closing gripper)."""
+    run = run_prediction(DESIGNS / "gripper.toml", [0.3], model="shell", grip="jaw")
+    assert run.last.curvature_sign == -1
+    unit = np.array([r.unit for r in run.source.precursor.ribbons])
+    apex_z = run.last.apex[:, 2]
+    assert np.all(apex_z[unit == 1] > -0.5)
+    assert np.all(apex_z[unit != 1] < 0.0)
+    pos = run.last.positions
+    far = [pos[pos[:, 1] > pos[:, 1].max() - 2.0], pos[pos[:, 1] < pos[:, 1].min() + 2.0]]
+    assert all(np.mean(end[:, 2]) < -5.0 for end in far)
