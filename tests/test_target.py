@@ -356,6 +356,53 @@ def test_bad_units_are_refused_naming_the_unit(write_target, units, message):
         load_document(path)
 
 
+def test_a_column_of_units_is_stacked_sharing_one_band(write_target):
+    from kirigami_cli.io.documents import load_document
+
+    narrow = '[{ type = "polyline", points = [[0, 0], [0, 6], [10, 6], [10, 0]] }]'
+    spec = load_document(
+        write_target(
+            UNITS.replace(
+                "UNITS", f'[{{ segments = {RECT} }}, {{ segments = {narrow}, pop = "down" }}]'
+            ).replace("[precursor]\n", '[precursor]\narrange = "column"\n')
+        )
+    )
+    assert spec.arrange == "column" and [u.pop for u in spec.units] == [1, -1]
+    low, high = (u.outline for u in spec.units)
+    # the second sits on the first, overlapping it by the band width, centred on it
+    assert high[:, 1].min() == pytest.approx(low[:, 1].max() - 0.75)
+    assert high[:, 0].min() + high[:, 0].max() == pytest.approx(low[:, 0].min() + low[:, 0].max())
+    assert spec.outline[:, 1].max() == pytest.approx(12.0 - 0.75 + 12.0)
+
+
+@pytest.mark.parametrize(
+    "arrange, units, message",
+    [
+        (
+            '"diagonal"',
+            True,
+            r"^precursor.arrange: must be one of row, column, drawn, not 'diagonal'$",
+        ),
+        (
+            '"column"',
+            False,
+            r"^precursor.arrange: places units, and this sheet has none: give \[precursor\] units$",
+        ),
+    ],
+)
+def test_a_bad_arrangement_is_refused(write_target, arrange, units, message):
+    from kirigami_cli.io.documents import load_document
+
+    body = f"units = [{{ segments = {RECT} }}]" if units else f"segments = {RECT}"
+    path = write_target(
+        UNITS.replace("units = UNITS", body).replace(
+            "[precursor]\n", f"[precursor]\narrange = {arrange}\n"
+        )
+    )
+    with pytest.raises(InputError, match=message):
+        load_document(path)
+
+
 def test_units_that_do_not_join_are_refused(write_target):
     """A unit so low that, overlapped by the band, it meets its neighbour nowhere
     the neighbour has material: the two do not make one sheet."""

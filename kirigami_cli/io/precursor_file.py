@@ -63,7 +63,10 @@ def parse_precursor(data: dict, *, base: Path, default_name: str) -> PrecursorSp
                 field="precursor.units",
             )
     elif arrange != "row":
-        raise InputError("arranges units: give [precursor] units", field="precursor.arrange")
+        raise InputError(
+            "places units, and this sheet has none: give [precursor] units",
+            field="precursor.arrange",
+        )
     else:
         ring = _outline_ring(table, base, samples)
     table.finish()
