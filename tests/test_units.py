@@ -136,3 +136,81 @@ def test_a_stacked_unit_without_room_for_two_slits_is_refused():
     ring = joined_outline([low, tiny])
     with pytest.raises(DesignError, match="unit 2 of the stack has room for"):
         lay_out_stack(ring, [low, tiny], **SHEET)
+
+
+# -- stacked units: invariants over random stacks ----------------------------------
+
+from hypothesis import given, settings  # noqa: E402
+from hypothesis import strategies as st  # noqa: E402
+
+
+def _diamond(cx: float, cy: float, half: float) -> np.ndarray:
+    return np.array([[cx - half, cy], [cx, cy - half], [cx + half, cy], [cx, cy + half]])
+
+
+@settings(max_examples=25, deadline=None, derandomize=True, database=None)
+@given(
+    widths=st.lists(st.floats(8.0, 30.0), min_size=2, max_size=4),
+    heights=st.lists(st.floats(6.0, 20.0), min_size=4, max_size=4),
+    shift=st.floats(-3.0, 3.0),
+    diamonds=st.booleans(),
+)
+def test_any_joined_stack_is_laid_and_meshed_round_every_slot(widths, heights, shift, diamonds):
+    """Random columns of rectangles (or of diamonds) overlapping by the band: every
+    slit lies in its own unit's inner region on the one grid, every ribbon between
+    two of its unit's slits, and the 3D model's mesh tiles the material."""
+    import shapely
+
+    from kirigami_cli.errors import DesignError
+    from kirigami_cli.geometry.precursor import inner_region
+    from kirigami_cli.geometry.sheet_mesh import mesh_precursor
+    from kirigami_cli.geometry.units import lay_out_stack
+
+    w_b = SHEET["boundary_width"]
+    units, y = [], 0.0
+    for k, width in enumerate(widths):
+        h = heights[k]
+        if diamonds:
+            units.append(_diamond(shift * (k % 2), y + 0.5 * h, 0.5 * width))
+            y += 0.5 * h + 0.5 * width - 2 * w_b  # the next one overlaps this one
+        else:
+            x0 = shift * (k % 2) - 0.5 * width
+            units.append(rectangle(x0, width, 0.5 * h) + [0.0, y + 0.5 * h])
+            y += h - w_b
+    ring = joined_outline(units)
+    if ring is None:
+        return  # not one sheet: the file reader refuses it (tested above)
+    try:
+        laid = lay_out_stack(ring, units, **SHEET)
+    except DesignError:
+        return  # a unit too small for two slits: refused with the reason (tested above)
+    p = laid.precursor
+    pitch = SHEET["ribbon_width"] + SHEET["cut_width"]
+    xs = np.array(sorted({round(s.x, 9) for s in p.slits}))
+    steps = np.diff(xs) / pitch
+    np.testing.assert_allclose(steps, np.round(steps), atol=1e-6)
+    for k, unit in enumerate(units):
+        inner = inner_region(Polygon(unit), SHEET["boundary_width"]).buffer(1e-6)
+        for s in (s for s in p.slits if s.unit == k):
+            assert inner.contains(LineString([(s.x, s.y_start), (s.x, s.y_end)]))
+    for r in p.ribbons:
+        own = [s.x for s in p.slits if s.unit == r.unit]
+        assert any(a < r.x < b for a, b in zip(own[:-1], own[1:], strict=True))
+    try:
+        mesh = mesh_precursor(p, 1)
+    except Exception as exc:  # only the documented refusal: a re-entrant outline
+        from kirigami_cli.errors import MethodRefused
+
+        assert isinstance(exc, MethodRefused), exc
+        return
+    slots = shapely.union_all(
+        [
+            shapely.box(s.x - 0.5 * p.cut_width, s.y_start, s.x + 0.5 * p.cut_width, s.y_end)
+            for s in p.slits
+        ]
+    )
+    material = p.polygon.difference(slots)
+    covered = shapely.union_all(shapely.polygons(mesh.vertices[mesh.triangles]))
+    assert covered.symmetric_difference(material).area < 5e-3 * material.area
+    assert mesh.area == pytest.approx(covered.area, rel=1e-9)
+    assert np.array_equal(np.unique(mesh.triangles), np.arange(len(mesh.vertices)))

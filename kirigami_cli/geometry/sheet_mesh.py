@@ -4,10 +4,13 @@ The mesh is built in vertical columns, which suits a sheet of straight slits
 along Y: every slot edge and every ribbon's centre line is a line of vertices,
 so each ribbon is resolved across its width by the same number of elements and
 its centre line can be read straight off the mesh. Between two neighbouring
-lines the material (one interval, or two beside a slot) is "zipped" into
-triangles, each new diagonal the shorter of the two candidates. Vertices are
-closer in the boundary band (``band_layers`` across its width) than along the
-ribbons.
+lines the material (one interval, or the pieces between the slots of stacked
+units) is "zipped" into triangles, each new diagonal the shorter of the two
+candidates. Vertices are closer in the boundary band (``band_layers`` across
+its width) than along the ribbons. Stacked units share the column lines (their
+slits share one grid); a corner of the outline between two lines (where units
+of different widths meet) gets a line of its own, and on a vertical edge of the
+outline each side of the line is zipped only along the material on that side.
 
 Coordinates are precursor coordinates in mm (X the stretch axis, slits along Y).
 """
@@ -254,9 +257,29 @@ def mesh_precursor(
     tail = _cap_lines(poly, grid[-1] + half_cut, x1, across)[1:]
     xs.extend(tail)
     kinds.extend([None] * tail.size)
+    # a corner of the outline between two lines would be cut off by their triangles
+    # (a step where stacked units of different widths meet): a line through it
+    slots = [(g - half_cut, g + half_cut) for g in grid]
+    centre_xs = {_key(r.x) for r in precursor.ribbons}
+    for xc in _corner_xs(precursor.outline, x0, x1):
+        if any(a < xc < b for a, b in slots):
+            continue  # inside a slot: the slot's edges border it
+        k = int(np.argmin([abs(x - xc) for x in xs]))
+        gap = abs(xs[k] - xc)
+        if gap <= 1e-9 * (x1 - x0):
+            continue  # a line is there already
+        if gap < 0.25 * across and kinds[k] is None and _key(xs[k]) not in centre_xs:
+            xs[k] = float(xc)  # a sub-column or cap line this close (not a centre): move it
+            continue
+        k = int(np.searchsorted(xs, xc))
+        xs.insert(k, float(xc))
+        kinds.insert(k, None)
 
     points: list[np.ndarray] = []
     lines: list[np.ndarray] = []
+    # per line, the span of material just left and just right of it: they differ
+    # on a vertical edge of the outline (a corner line), elsewhere both are the span
+    sides: list[tuple[tuple[float, float], tuple[float, float]]] = []
     count = 0
     for x, kind in zip(xs, kinds, strict=True):
         span = _span(poly, x)
@@ -265,6 +288,11 @@ def mesh_precursor(
             if span is None:
                 raise ValueError(f"line X = {x} misses the outline")
         lo, hi = span
+        eps = 1e-7 * (x1 - x0)
+        side = tuple(
+            _side(_span(poly, x + e) if x0 < x + e < x1 else None, span, band_step)
+            for e in (-eps, eps)
+        )
         pieces = [(lo, band_step)]  # (y up to which, step), bottom to top
         for ilo, ihi in _material_spans(kind, at, precursor.stacked, inners, x):
             if ihi - ilo > band_step:
@@ -275,9 +303,13 @@ def mesh_precursor(
             breaks.append((y, top, step))
             y = top
         ys = _line_ys(breaks)
+        if side != (span, span):  # the ends of a vertical edge are vertices too
+            ends = [v for sp in side for v in sp if lo < v < hi]
+            ys = np.union1d(ys, [v for v in ends if np.min(np.abs(ys - v)) > 1e-9])
         pts = np.column_stack([np.full(ys.size, x), ys])
         points.append(pts)
         lines.append(np.arange(count, count + ys.size))
+        sides.append(side)
         count += ys.size
     verts = np.vstack(points)
 
@@ -294,6 +326,7 @@ def mesh_precursor(
             and kr[2] == "right"
         ):
             # across a slot (or the slots of stacked units): the material between them
+            left, right = _bordering(left, right, sides[j][1], sides[j + 1][0], verts)
             yl, yr = verts[left, 1], verts[right, 1]
             cuts = sorted(at[kl[1]], key=lambda s: s.y_start)
             bounds = [-np.inf] + [v for s in cuts for v in (s.y_start, s.y_end)] + [np.inf]
@@ -301,6 +334,7 @@ def mesh_precursor(
                 keep_l, keep_r = (yl >= a) & (yl <= b), (yr >= a) & (yr <= b)
                 tris += _zip(left[keep_l], right[keep_r], verts, west)
         else:
+            left, right = _bordering(left, right, sides[j][1], sides[j + 1][0], verts)
             tris += _zip(left, right, verts, west)
     tri = np.asarray(tris, dtype=np.int64)
     v = verts[tri]
@@ -336,6 +370,41 @@ def mesh_precursor(
         ribbon_of=ribbon_of,
         centre_lines=tuple(centres),
         ribbon_x=np.asarray(rib_x),
+    )
+
+
+def _side(got, span, band_step):
+    """The span just beside a line: ``got``, where it differs from the line's own by
+    a vertical edge of the outline (more than a quarter of a band element), else
+    the line's span (a curved outline moves its ends only a hair over that step)."""
+    if got is None or max(abs(got[0] - span[0]), abs(got[1] - span[1])) <= 0.25 * band_step:
+        return span
+    return got
+
+
+def _bordering(left, right, left_side, right_side, verts):
+    """The vertices of two neighbouring lines that border the strip between them:
+    those within the left line's right-hand span and the right line's left-hand
+    one (all of them, but on a vertical edge of the outline)."""
+    tol = 1e-9 * max(1.0, float(np.max(np.abs(verts))))
+    yl, yr = verts[left, 1], verts[right, 1]
+    keep_l = (yl >= left_side[0] - tol) & (yl <= left_side[1] + tol)
+    keep_r = (yr >= right_side[0] - tol) & (yr <= right_side[1] + tol)
+    return left[keep_l], right[keep_r]
+
+
+def _corner_xs(outline: np.ndarray, x0: float, x1: float) -> list[float]:
+    """X of the outline's corners (a turn of more than 30 degrees) strictly between
+    its extremes, mm."""
+    d_in = outline - np.roll(outline, 1, axis=0)
+    d_out = np.roll(outline, -1, axis=0) - outline
+    cos = np.einsum("ij,ij->i", d_in, d_out) / np.maximum(
+        np.linalg.norm(d_in, axis=1) * np.linalg.norm(d_out, axis=1), 1e-300
+    )
+    tol = 1e-9 * (x1 - x0)
+    x = outline[:, 0]
+    return sorted(
+        {float(v) for v in x[(cos < np.cos(np.radians(30.0))) & (x > x0 + tol) & (x < x1 - tol)]}
     )
 
 
