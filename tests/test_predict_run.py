@@ -392,6 +392,12 @@ def test_stacked_units_pop_to_their_set_sides_in_the_3d_model(tmp_path):
         assert np.all(np.sign(apex_z[on_axis]) == axis_side)
         assert np.all(np.sign(apex_z[~on_axis]) == -axis_side)
         assert np.min(np.abs(apex_z)) > 0.2  # tenths of a millimetre at least: not a rounding hair
+        # the report says which unit each ribbon row is, and where along Y
+        rows = run.report()["shell"]["ribbons"]
+        assert [row["unit"] for row in rows] == list(unit)
+        assert [row["y_mm"] for row in rows] == pytest.approx(
+            [0.5 * (r.y_start + r.y_end) for r in ribbons]
+        )
 
 
 @pytest.mark.parametrize("model", ["kinematic", "energy"])

@@ -159,6 +159,12 @@ class PredictionRun:
         out["contacts"] = [c.as_dict() for c in self.contacts]
         if self.model == "shell":
             out["shell"] = cast("ShellPrediction", self.last).report()
+            precursor = self.source.precursor
+            if precursor.stacked:
+                # which unit each ribbon row is, and where along Y: several share an X
+                for row, ribbon in zip(out["shell"]["ribbons"], precursor.ribbons, strict=True):
+                    row["unit"] = ribbon.unit
+                    row["y_mm"] = 0.5 * (ribbon.y_start + ribbon.y_end)
         out["warnings"] = list(self.warnings)
         return out
 
