@@ -158,11 +158,12 @@ class PredictionRun:
             out["shape_error_vs_target"] = self.check.as_dict()
         out["contacts"] = [c.as_dict() for c in self.contacts]
         if self.model == "shell":
-            out["shell"] = cast("ShellPrediction", self.last).report()
+            shell = cast("ShellPrediction", self.last).report()
+            out["shell"] = shell
             precursor = self.source.precursor
             if precursor.stacked:
                 # which unit each ribbon row is, and where along Y: several share an X
-                for row, ribbon in zip(out["shell"]["ribbons"], precursor.ribbons, strict=True):
+                for row, ribbon in zip(shell["ribbons"], precursor.ribbons, strict=True):
                     row["unit"] = ribbon.unit
                     row["y_mm"] = 0.5 * (ribbon.y_start + ribbon.y_end)
         out["warnings"] = list(self.warnings)
