@@ -412,11 +412,20 @@ def test_the_planar_models_refuse_a_sheet_of_stacked_units(tmp_path, model):
     assert run_prediction(path, [0.05], model="auto").model == "shell"
 
 
-def test_a_stacked_sheets_cut_file_says_to_predict_its_toml(tmp_path, cli):
+def test_a_stacked_sheets_report_reads_its_units_back_from_the_cut_file(tmp_path, cli):
+    """Designed, then read back from its report and cut file: the same units, slits,
+    ribbons and sides as from the .toml; the bare DXF cannot tell the units apart."""
     path = _mini_face(tmp_path)
     assert cli("design", path, "-o", tmp_path, "-q").code == 0
+    want, got = load_source(path), load_source(tmp_path / "mini_face.json")
+    assert got.precursor.stacked and len(got.precursor.stacked_units) == 4
+    assert [s.unit for s in got.precursor.slits] == [s.unit for s in want.precursor.slits]
+    for a, b in zip(got.precursor.slits, want.precursor.slits, strict=True):
+        assert (a.x, a.y_start, a.y_end) == pytest.approx((b.x, b.y_start, b.y_end), abs=1e-6)
+    assert [r.unit for r in got.precursor.ribbons] == [r.unit for r in want.precursor.ribbons]
+    assert got.pop == want.pop
     with pytest.raises(InputError, match=r"lie on one line; a DXF is read with one slit per line"):
-        load_source(tmp_path / "mini_face.json")
+        load_source(tmp_path / "mini_face.dxf")
 
 
 @pytest.mark.slow
@@ -444,3 +453,22 @@ def test_the_bundled_gripper_closes_round_a_saddle():
     pos = run.last.positions
     far = [pos[pos[:, 1] > pos[:, 1].max() - 2.0], pos[pos[:, 1] < pos[:, 1].min() + 2.0]]
     assert all(np.mean(end[:, 2]) < -5.0 for end in far)
+
+
+@pytest.mark.parametrize(
+    "edit, message",
+    [
+        (lambda u: u[0].pop("outline_mm"), r"units\[0\].outline_mm: must be a list of at least"),
+        (lambda u: u[1].update(outline_mm=[[0, 0], [1, 0]]), r"units\[1\].outline_mm: must be"),
+        (lambda u: u.pop(), r"lies in none of the report's units"),
+    ],
+)
+def test_a_stacked_sheets_report_with_bad_units_is_refused(tmp_path, cli, edit, message):
+    path = _mini_face(tmp_path)
+    assert cli("design", path, "-o", tmp_path, "-q").code == 0
+    report_path = tmp_path / "mini_face.json"
+    report = json.loads(report_path.read_text())
+    edit(report["units"])
+    report_path.write_text(json.dumps(report))
+    with pytest.raises(InputError, match=message):
+        load_source(report_path)

@@ -214,3 +214,13 @@ def test_any_joined_stack_is_laid_and_meshed_round_every_slot(widths, heights, s
     assert covered.symmetric_difference(material).area < 5e-3 * material.area
     assert mesh.area == pytest.approx(covered.area, rel=1e-9)
     assert np.array_equal(np.unique(mesh.triangles), np.arange(len(mesh.vertices)))
+
+
+def test_units_overlapping_by_far_more_than_a_band_are_refused():
+    from kirigami_cli.errors import DesignError
+    from kirigami_cli.geometry.units import lay_out_stack
+
+    low = rectangle(0.0, width=30.0, half_height=10.0)
+    high = low + [0.0, 10.0]  # overlapping it by half its height, not by a band
+    with pytest.raises(DesignError, match=r"^units 1 and 2 of the stack overlap by more than"):
+        lay_out_stack(joined_outline([low, high]), [low, high], **SHEET)

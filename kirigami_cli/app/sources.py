@@ -11,10 +11,12 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING
 
+import numpy as np
+
 from kirigami_cli.design.verify import TargetShape
 from kirigami_cli.errors import InputError
 from kirigami_cli.geometry.outline import upper_half
-from kirigami_cli.geometry.precursor import Precursor
+from kirigami_cli.geometry.precursor import Precursor, Slit
 from kirigami_cli.io.inputs import (
     check_name,
     check_regular_file,
@@ -215,7 +217,10 @@ def _from_report(path: Path, overrides: dict, material, thickness) -> Source:
     if not dxf.exists():
         raise InputError(f"the report's cut file {dxf.name} is missing beside it")
     _check_listed(report, path, dxf)
-    precursor = _in_design_frame(read_precursor_dxf(dxf, **widths), report, path)
+    stacked = report.get("arrange") in ("column", "drawn")
+    precursor = _in_design_frame(read_precursor_dxf(dxf, stacked=stacked, **widths), report, path)
+    if stacked:
+        precursor = _with_units(precursor, report, path)
     sheet_thickness = thickness or mat.default_thickness
     assert sheet_thickness is not None  # the report's material, or a preset: both have one
     pop = _report_pop(report, path, len(precursor.ribbons)) if "units" in report else None
@@ -251,6 +256,43 @@ def _in_design_frame(precursor: Precursor, report: dict, path: Path) -> Precurso
             raise InputError("the cut file's sheet does not span these bounds", field=where)
         precursor = cropped
     return precursor
+
+
+def _with_units(precursor: Precursor, report: dict, path: Path) -> Precursor:
+    """The cut file's sheet with the report's stacked units: each slit given to the
+    unit whose outline holds its middle (the design frame's coordinates)."""
+    from dataclasses import replace
+
+    from shapely.geometry import Point, Polygon
+
+    outlines = []
+    units = report.get("units")
+    for k, unit in enumerate(units if isinstance(units, list) else []):
+        where = f"{path.name}: units[{k}].outline_mm"
+        ring = unit.get("outline_mm") if isinstance(unit, dict) else None
+        try:
+            pts = np.asarray(ring, dtype=float)
+        except (TypeError, ValueError):
+            pts = np.zeros((0, 2))
+        if pts.ndim != 2 or pts.shape[0] < 3 or pts.shape[1] != 2 or not np.all(np.isfinite(pts)):
+            raise InputError("must be a list of at least three [x, y] points in mm", field=where)
+        outlines.append(pts)
+    if not outlines:
+        raise InputError(
+            "a stacked sheet's report must list its units", field=f"{path.name}: units"
+        )
+    polys = [Polygon(o).buffer(1e-6) for o in outlines]
+    slits = []
+    for s in precursor.slits:
+        middle = Point(s.x, 0.5 * (s.y_start + s.y_end))
+        owner = next((k for k, poly in enumerate(polys) if poly.contains(middle)), None)
+        if owner is None:
+            raise InputError(
+                f"slit {s.index + 1} of {path.with_suffix('.dxf').name} lies in none of the "
+                "report's units: the cut file and the report do not belong together"
+            )
+        slits.append(Slit(s.index, s.x, s.y_start, s.y_end, owner))
+    return replace(precursor, slits=tuple(slits), stacked_units=tuple(outlines))
 
 
 def _report_pop(report: dict, path: Path, ribbons: int) -> tuple[int, ...]:

@@ -433,6 +433,9 @@ def make_precursor_design(spec: PrecursorSpec) -> Design:
                     "ribbons": [int(r) for r in np.flatnonzero(laid.unit_of_ribbon == k)],
                 }
             )
+            if spec.arrange != "row":
+                # what predict needs to tell stacked units' slits apart in the cut file
+                units_report[-1]["outline_mm"] = unit.outline.tolist()
     else:
         precursor = build_precursor(spec.outline, **layout)
     report = {

@@ -259,11 +259,17 @@ def mesh_precursor(
     kinds.extend([None] * tail.size)
     # a corner of the outline between two lines would be cut off by their triangles
     # (a step where stacked units of different widths meet): a line through it
-    slots = [(g - half_cut, g + half_cut) for g in grid]
+    slots = [(g - half_cut, g + half_cut) for g in grid]  # by grid position
     centre_xs = {_key(r.x) for r in precursor.ribbons}
     for xc in _corner_xs(precursor.outline, x0, x1):
-        if any(a < xc < b for a, b in slots):
-            continue  # inside a slot: the slot's edges border it
+        inside = [g for g, (a, b) in zip(grid, slots, strict=True) if a < xc < b]
+        if inside:
+            # within a slot's width (above or below the slot): a line of the slot's
+            # own, its material zipped round the slots as between the slot's edges
+            k = int(np.searchsorted(xs, xc))
+            xs.insert(k, float(xc))
+            kinds.insert(k, ("slot", _key(inside[0]), "inside"))
+            continue
         k = int(np.argmin([abs(x - xc) for x in xs]))
         gap = abs(xs[k] - xc)
         if gap <= 1e-9 * (x1 - x0):
@@ -303,6 +309,10 @@ def mesh_precursor(
             breaks.append((y, top, step))
             y = top
         ys = _line_ys(breaks)
+        if isinstance(kind, tuple) and kind[2] == "inside":
+            # a line inside a slot's width has no material along the slot itself
+            for cut in at[kind[1]]:
+                ys = ys[(ys <= cut.y_start + 1e-9) | (ys >= cut.y_end - 1e-9)]
         if side != (span, span):  # the ends of a vertical edge are vertices too
             ends = [v for sp in side for v in sp if lo < v < hi]
             ys = np.union1d(ys, [v for v in ends if np.min(np.abs(ys - v)) > 1e-9])
@@ -322,8 +332,8 @@ def mesh_precursor(
             isinstance(kl, tuple)
             and isinstance(kr, tuple)
             and kl[1] == kr[1]
-            and kl[2] == "left"
-            and kr[2] == "right"
+            and kl[2] != "right"
+            and kr[2] != "left"
         ):
             # across a slot (or the slots of stacked units): the material between them
             left, right = _bordering(left, right, sides[j][1], sides[j + 1][0], verts)

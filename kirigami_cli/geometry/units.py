@@ -172,6 +172,16 @@ def lay_out_stack(
                 "fewer than two; make it wider or the ribbons narrower"
             )
     cuts.sort(key=lambda c: (c[0], c[1]))
+    for (x, _, top, k), (x2, bottom, _, k2) in zip(cuts[:-1], cuts[1:], strict=True):
+        if abs(x2 - x) < 1e-9 and bottom < top + 0.5 * boundary_width:
+            # units overlapping by far more than a band (the arcs of a curved seam are
+            # sampled: a gap a hair under one band is as designed)
+            raise DesignError(
+                f"units {min(k, k2) + 1} and {max(k, k2) + 1} of the stack overlap by more "
+                f"than the boundary width ({boundary_width:g} mm): at x = {x:.4g} mm their "
+                "slits come closer than half a band; overlap neighbouring units by the "
+                "boundary width only"
+            )
     slits = tuple(Slit(i, x, a, b, k) for i, (x, a, b, k) in enumerate(cuts))
     sheet = Precursor(
         outline=ccw_ring(Polygon(outline)),

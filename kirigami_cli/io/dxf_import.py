@@ -430,6 +430,7 @@ def read_dxf_sheet(
     cut_width: float = 0.0,
     boundary_width: float | None = None,
     units: str | None = None,
+    stacked: bool = False,
 ) -> DxfSheet:
     """Read a DXF of a sheet with straight parallel slits, with its units and warnings.
 
@@ -446,6 +447,10 @@ def read_dxf_sheet(
     units : str, optional
         The drawing's length unit (``"mm"``, ``"cm"``, ``"m"``, ``"in"``, ``"ft"``;
         see ``UNIT_NAMES``), replacing the file's ``$INSUNITS``.
+    stacked : bool
+        Accept several slits on one line, apart along it (units stacked along Y,
+        whose outlines the caller knows from the design report); they come sorted
+        by X, then Y, each with ``unit`` 0 for the caller to assign.
 
     Returns
     -------
@@ -481,16 +486,23 @@ def read_dxf_sheet(
     outline_pts = np.asarray(orient(outline, 1.0).exterior.coords)[:-1] @ rmat.T
     ends = segs @ rmat.T
     xs = ends[:, :, 0].mean(axis=1)
-    order = np.argsort(xs, kind="stable")
-    y0 = np.minimum(ends[:, 0, 1], ends[:, 1, 1])[order].tolist()
+    scale = max(np.ptp(outline_pts[:, 0]), np.ptp(outline_pts[:, 1]))
+    y_lo = np.minimum(ends[:, 0, 1], ends[:, 1, 1])
+    # by X, then (stacked units' slits on one line) by Y
+    order = np.lexsort((y_lo, np.round(xs, 6))) if stacked else np.argsort(xs, kind="stable")
+    y0 = y_lo[order].tolist()
     y1 = np.maximum(ends[:, 0, 1], ends[:, 1, 1])[order].tolist()
     x_sorted = xs[order]
     rows = zip(x_sorted.tolist(), y0, y1, strict=True)
     slits = [Slit(i, x, a, b) for i, (x, a, b) in enumerate(rows)]
     pitches = np.diff(x_sorted)
-    scale = max(np.ptp(outline_pts[:, 0]), np.ptp(outline_pts[:, 1]))
-    if np.any(pitches <= 1e-9 * scale):
-        k = int(np.argmin(pitches))
+    same_line = pitches <= 1e-9 * scale
+    if stacked:
+        apart = np.asarray(y0[1:]) > np.asarray(y1[:-1]) + JOIN_TOL_DXF
+        same_line &= ~apart  # one above the other on a line: stacked units
+        pitches = pitches[pitches > 1e-9 * scale]
+    if np.any(same_line):
+        k = int(np.argmax(same_line))
         a, b = order[k], order[k + 1]
         if abs(y0[k] - y0[k + 1]) <= JOIN_TOL_DXF and abs(y1[k] - y1[k + 1]) <= JOIN_TOL_DXF:
             raise InputError(
@@ -499,7 +511,7 @@ def read_dxf_sheet(
         raise InputError(
             f"slits {labels[a]} and {labels[b]} lie on one line; a DXF is read with one "
             "slit per line (units stacked along Y cannot be told apart in a drawing: "
-            "predict the sheet's .toml file)"
+            "predict the sheet's .toml file, or its design report, which lists them)"
         )
     if not (math.isfinite(cut_width) and cut_width >= 0.0):
         raise InputError(f"cut_width must be >= 0 (got {cut_width!r})", field="cut_width")
@@ -541,6 +553,7 @@ def read_precursor_dxf(
     ribbon_width: float | None = None,
     cut_width: float = 0.0,
     boundary_width: float | None = None,
+    stacked: bool = False,
 ) -> Precursor:
     """:func:`read_dxf_sheet` in the file's own units, returning the precursor only (mm).
 
@@ -551,4 +564,5 @@ def read_precursor_dxf(
         ribbon_width=ribbon_width,
         cut_width=cut_width,
         boundary_width=boundary_width,
+        stacked=stacked,
     ).precursor
