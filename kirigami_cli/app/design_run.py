@@ -257,12 +257,14 @@ class DesignRun:
         cut = f"cut length {pre.total_cut_length:.1f} mm"
         mp = d.mapping
         if mp is None:
-            return "\n".join(
-                [
-                    f"{d.name}: flat sheet {width:.2f} x {height:.2f} mm, {counts}, {cut}",
-                    "  (a [precursor] file: no target, so no eps_re; see kirigami predict)",
-                ]
-            )
+            lines = [f"{d.name}: flat sheet {width:.2f} x {height:.2f} mm, {counts}, {cut}"]
+            units = d.report.get("units")
+            if units:
+                how = {"row": "side by side", "column": "stacked", "drawn": "as drawn"}
+                sides = ", ".join(u["pop"] for u in units)
+                lines.append(f"  {len(units)} units {how[d.report['arrange']]}, popping {sides}")
+            lines.append("  (a [precursor] file: no target, so no eps_re; see kirigami predict)")
+            return "\n".join(lines)
         flat, stretched = d.grip_distance
         lengths = [r.length for r in ribbons]
         fit = mp.geodesic_fit
