@@ -116,6 +116,10 @@ class ShellPrediction:
     grip_size: float
     vertices: int
     newton_iterations: int
+    #: Of a sheet of stacked units: K at each unit's centre (1/mm^2), and the unit
+    #: whose K is the sheet's ``gaussian_curvature`` (the one nearest the centre).
+    unit_curvature: tuple[float, ...] = ()
+    centre_unit: int = -1
 
     # -- the planar Prediction's views ------------------------------------------
 
@@ -236,7 +240,42 @@ class ShellPrediction:
             "ribbons": self.ribbon_table(),
             "energy_nmm": {"membrane": self.energy_membrane, "bending": self.energy_bending},
             "newton_iterations": self.newton_iterations,
-        }
+        } | (
+            {
+                "unit_curvature_per_mm2": [
+                    None if not np.isfinite(k) else float(k) for k in self.unit_curvature
+                ],
+                "centre_unit": self.centre_unit,
+            }
+            if self.unit_curvature
+            else {}
+        )
+
+
+def _unit_curvatures(precursor, apex, deflection, kappa) -> tuple[tuple[float, ...], int]:
+    """K (1/mm^2) at the X-middle of each stacked unit, from its own ribbons (NaN for
+    a unit of fewer than three), and the unit of the ribbon nearest the sheet's
+    centre."""
+    ribbons = precursor.ribbons
+    units = np.array([r.unit for r in ribbons])
+    ribbon_x = np.array([r.x for r in ribbons])
+    out = []
+    for k, outline in enumerate(precursor.stacked_units):
+        mine = units == k
+        if np.count_nonzero(mine) < 3:
+            out.append(float("nan"))
+            continue
+        middle = 0.5 * float(outline[:, 0].min() + outline[:, 0].max())
+        out.append(
+            surface.centre_gaussian_curvature(
+                ribbon_x[mine], apex[mine], deflection[mine], kappa[mine], middle
+            )
+            + 0.0
+        )
+    x0, y0, x1, y1 = precursor.bounds
+    mids = np.array([(r.x, 0.5 * (r.y_start + r.y_end)) for r in ribbons])
+    nearest = int(np.argmin(np.hypot(mids[:, 0] - 0.5 * (x0 + x1), mids[:, 1] - 0.5 * (y0 + y1))))
+    return tuple(out), int(units[nearest])
 
 
 def _peak(strain_top, strain_bottom, membrane, bending, centroid, mask) -> PeakStrain:
@@ -322,9 +361,17 @@ def shell_prediction(model: ShellModel, state: ShellState) -> ShellPrediction:
         ratio = np.clip(chord[buckled] / length[buckled], 1e-6, 1.0 - 1e-15)
         m[buckled] = elastica.m_from_chord_ratio(ratio)
     x_centre = model.x_centre
-    gauss = (
-        surface.centre_gaussian_curvature(mesh.ribbon_x, apex, deflection, kappa, x_centre) + 0.0
-    )
+    unit_k: tuple[float, ...] = ()
+    centre_unit = -1
+    if model.precursor.stacked:
+        # one unit's ribbons at a time: stacked units' ribbons share X
+        unit_k, centre_unit = _unit_curvatures(model.precursor, apex, deflection, kappa)
+        gauss = unit_k[centre_unit]
+    else:
+        gauss = (
+            surface.centre_gaussian_curvature(mesh.ribbon_x, apex, deflection, kappa, x_centre)
+            + 0.0
+        )
     scale_k = gauss * (0.5 * model.x_span) ** 2
     sign = 0 if abs(scale_k) < K_ZERO_TOL else int(math.copysign(1, scale_k))
 
@@ -403,4 +450,6 @@ def shell_prediction(model: ShellModel, state: ShellState) -> ShellPrediction:
         grip_size=model.grip_size,
         vertices=int(rest.shape[0]),
         newton_iterations=int(sum(s.iterations for s in model.states)),
+        unit_curvature=unit_k,
+        centre_unit=centre_unit,
     )
