@@ -239,47 +239,8 @@ def mesh_precursor(
         at.setdefault(_key(s.x), []).append(s)
     grid = sorted(group[0].x for group in at.values())
 
-    # vertex lines: outline extremes, slot edges, ribbon sub-columns, cap columns
-    # the left cap from its inner edge outwards, so both caps are laid out alike
-    xs: list[float] = list(_cap_lines(poly, grid[0] - half_cut, x0, -across)[::-1])
-    kinds: list[object] = [None] * len(xs)
-    kinds[-1] = ("slot", _key(grid[0]), "left")
-    for k, g in enumerate(grid):
-        xs.append(g + half_cut)
-        kinds.append(("slot", _key(g), "right"))
-        if k + 1 < len(grid):
-            nxt = grid[k + 1] - half_cut
-            inner_xs = np.linspace(g + half_cut, nxt, 2 * refinement + 1)[1:-1]
-            xs.extend(inner_xs)
-            kinds.extend([None] * inner_xs.size)
-            xs.append(nxt)
-            kinds.append(("slot", _key(grid[k + 1]), "left"))
-    tail = _cap_lines(poly, grid[-1] + half_cut, x1, across)[1:]
-    xs.extend(tail)
-    kinds.extend([None] * tail.size)
-    # a corner of the outline between two lines would be cut off by their triangles
-    # (a step where stacked units of different widths meet): a line through it
-    slots = [(g - half_cut, g + half_cut) for g in grid]  # by grid position
-    centre_xs = {_key(r.x) for r in precursor.ribbons}
-    for xc in _corner_xs(precursor.outline, x0, x1):
-        inside = [g for g, (a, b) in zip(grid, slots, strict=True) if a < xc < b]
-        if inside:
-            # within a slot's width (above or below the slot): a line of the slot's
-            # own, its material zipped round the slots as between the slot's edges
-            k = int(np.searchsorted(xs, xc))
-            xs.insert(k, float(xc))
-            kinds.insert(k, ("slot", _key(inside[0]), "inside"))
-            continue
-        k = int(np.argmin([abs(x - xc) for x in xs]))
-        gap = abs(xs[k] - xc)
-        if gap <= 1e-9 * (x1 - x0):
-            continue  # a line is there already
-        if gap < 0.25 * across and kinds[k] is None and _key(xs[k]) not in centre_xs:
-            xs[k] = float(xc)  # a sub-column or cap line this close (not a centre): move it
-            continue
-        k = int(np.searchsorted(xs, xc))
-        xs.insert(k, float(xc))
-        kinds.insert(k, None)
+    xs, kinds = _column_lines(poly, grid, half_cut, across, refinement)
+    _add_corner_lines(xs, kinds, precursor, grid, across)
 
     points: list[np.ndarray] = []
     lines: list[np.ndarray] = []
@@ -381,6 +342,61 @@ def mesh_precursor(
         centre_lines=tuple(centres),
         ribbon_x=np.asarray(rib_x),
     )
+
+
+def _column_lines(poly, grid, half_cut, across, refinement):
+    """X of the vertex lines and their kinds: cap lines, each slot's edges
+    (``("slot", key, "left" | "right")``), ``2 refinement - 1`` lines inside each
+    ribbon (None). The left cap is laid from its inner edge outwards, so both caps
+    are laid out alike."""
+    x0, _, x1, _ = poly.bounds
+    xs: list[float] = list(_cap_lines(poly, grid[0] - half_cut, x0, -across)[::-1])
+    kinds: list[object] = [None] * len(xs)
+    kinds[-1] = ("slot", _key(grid[0]), "left")
+    for k, g in enumerate(grid):
+        xs.append(g + half_cut)
+        kinds.append(("slot", _key(g), "right"))
+        if k + 1 < len(grid):
+            nxt = grid[k + 1] - half_cut
+            inner_xs = np.linspace(g + half_cut, nxt, 2 * refinement + 1)[1:-1]
+            xs.extend(inner_xs)
+            kinds.extend([None] * inner_xs.size)
+            xs.append(nxt)
+            kinds.append(("slot", _key(grid[k + 1]), "left"))
+    tail = _cap_lines(poly, grid[-1] + half_cut, x1, across)[1:]
+    xs.extend(tail)
+    kinds.extend([None] * tail.size)
+    return xs, kinds
+
+
+def _add_corner_lines(xs, kinds, precursor, grid, across) -> None:
+    """A line through every corner of the outline between its extremes, in place:
+    between two lines a corner would be cut off by their triangles (a step where
+    stacked units of different widths meet). Within a slot's width the line is
+    the slot's own (``"inside"``: zipped round the slots like its edges); a cap or
+    sub-column line closer than a quarter element (not a ribbon's centre line)
+    moves onto the corner instead."""
+    x0, _, x1, _ = precursor.bounds
+    half_cut = 0.5 * precursor.cut_width
+    slots = [(g - half_cut, g + half_cut) for g in grid]  # by grid position
+    centre_xs = {_key(r.x) for r in precursor.ribbons}
+    for xc in _corner_xs(precursor.outline, x0, x1):
+        inside = [g for g, (a, b) in zip(grid, slots, strict=True) if a < xc < b]
+        if inside:
+            k = int(np.searchsorted(xs, xc))
+            xs.insert(k, float(xc))
+            kinds.insert(k, ("slot", _key(inside[0]), "inside"))
+            continue
+        k = int(np.argmin([abs(x - xc) for x in xs]))
+        gap = abs(xs[k] - xc)
+        if gap <= 1e-9 * (x1 - x0):
+            continue  # a line is there already
+        if gap < 0.25 * across and kinds[k] is None and _key(xs[k]) not in centre_xs:
+            xs[k] = float(xc)
+            continue
+        k = int(np.searchsorted(xs, xc))
+        xs.insert(k, float(xc))
+        kinds.insert(k, None)
 
 
 def _side(got, span, band_step):
