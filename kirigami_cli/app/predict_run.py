@@ -232,12 +232,10 @@ class PredictionRun:
         if self.model == "shell":
             p = cast("ShellPrediction", p)
             if p.unit_curvature:
-                # the headline's classes, on its scale: K (X_span / 2)^2
-                scale = (0.5 * self.source.precursor.size[0]) ** 2
                 kinds = {1: "dome", 0: "cylinder", -1: "saddle"}
                 each = ", ".join(
-                    "?" if not np.isfinite(k) else f"{k:+.2e} ({kinds[_k_sign(k * scale)]})"
-                    for k in p.unit_curvature
+                    "?" if not np.isfinite(k) else f"{k:+.2e} ({kinds[sign]})"
+                    for k, sign in zip(p.unit_curvature, p.unit_curvature_sign, strict=True)
                 )
                 lines.append(
                     f"  K of each unit: {each}; the centre's is unit {p.centre_unit + 1}'s"
@@ -322,13 +320,6 @@ def _shell_sweep(src: Source, strains, refinement, grip, grip_size) -> list:
         press=not src.all_up,
     )
     return [shell_prediction(model, model.solve(eps)) for eps in strains]
-
-
-def _k_sign(normalised: float) -> int:
-    """+1 dome, 0 cylinder, -1 saddle, by the normalised K as the headline's sign."""
-    from kirigami_cli.tolerances import K_ZERO_TOL
-
-    return 0 if abs(normalised) < K_ZERO_TOL else (1 if normalised > 0 else -1)
 
 
 def run_prediction(

@@ -412,8 +412,8 @@ def make_precursor_design(spec: PrecursorSpec) -> Design:
     pop = None
     units_report = []
     if spec.units:
-        arrange = lay_out_units if spec.arrange == "row" else lay_out_stack
-        laid = arrange(spec.outline, [u.outline for u in spec.units], **layout)
+        lay_out = lay_out_units if spec.arrange == "row" else lay_out_stack
+        laid = lay_out(spec.outline, [u.outline for u in spec.units], **layout)
         precursor = laid.precursor
         pop = tuple(int(p) for p in laid.ribbon_pop([u.pop for u in spec.units]))
         side = {1: "up", -1: "down", 0: "auto"}

@@ -22,6 +22,7 @@ import numpy as np
 from shapely.geometry import Polygon
 from shapely.ops import unary_union
 
+from kirigami_cli.errors import DesignError
 from kirigami_cli.geometry.outline import ccw_ring
 from kirigami_cli.geometry.precursor import (
     Precursor,
@@ -148,8 +149,6 @@ def lay_out_stack(
     DesignError
         If a unit has no room for two slits.
     """
-    from kirigami_cli.errors import DesignError
-
     if min_slit_length is None:
         min_slit_length = ribbon_width
     # one grid across the whole sheet, centred as a single sheet's; each unit keeps

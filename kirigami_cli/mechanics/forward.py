@@ -56,7 +56,7 @@ from kirigami_cli.mechanics.arguments import (
     check_positive_number,
     check_strain,
 )
-from kirigami_cli.tolerances import BUCKLED_RTOL, K_ZERO_TOL
+from kirigami_cli.tolerances import BUCKLED_RTOL
 
 __all__ = [
     "PAPER_SHEET",
@@ -463,8 +463,7 @@ class ForwardModel:
         gauss = (
             surface.centre_gaussian_curvature(ref.ribbon_x, apex, defl, kappa, ref.centre[0]) + 0.0
         )
-        scale_k = gauss * (0.5 * ref.x_span) ** 2
-        sign = 0 if abs(scale_k) < K_ZERO_TOL else int(math.copysign(1, scale_k))
+        sign = surface.curvature_sign(gauss, ref.x_span)
         d0x = ref.upper.points[-1, 0] - ref.upper.points[0, 0]
         ring, chords = boundary_state.closed_ring(cfg, ref)
         return Prediction(

@@ -20,6 +20,7 @@ from __future__ import annotations
 import numpy as np
 
 from kirigami_cli.mechanics import elastica
+from kirigami_cli.tolerances import K_ZERO_TOL
 
 #: Number of ribbons nearest the centre used for the local fits of the backbone.
 _CENTRE_FIT_RIBBONS = 5
@@ -151,6 +152,19 @@ def ribbon_curves(mid, chord_dir, deflection, m, length, samples: int) -> np.nda
 def apexes(mid, deflection, apex_height) -> np.ndarray:
     """Apex points ``M + h d`` of the ribbons, shape (n, 3) (mm)."""
     return mid + apex_height[:, None] * deflection
+
+
+def curvature_sign(gaussian_curvature: float, x_span: float) -> int:
+    """+1 dome, -1 saddle, 0 cylinder: the sign of K, 0 where the normalised
+    ``|K| (X_span / 2)^2`` is below :data:`~kirigami_cli.tolerances.K_ZERO_TOL`.
+
+    ``gaussian_curvature`` in 1/mm^2 (NaN gives 0), ``x_span`` the grip-to-grip
+    length in mm.
+    """
+    normalised = gaussian_curvature * (0.5 * x_span) ** 2
+    if not abs(normalised) >= K_ZERO_TOL:
+        return 0
+    return 1 if normalised > 0 else -1
 
 
 def centre_gaussian_curvature(

@@ -88,28 +88,16 @@ def prediction_png(
 
     def draw(fig):
         ax_front = fig.add_subplot(2, 2, 1)
+
+        def apexes(points, label, **style):
+            # one line per stacked unit, one legend entry
+            for j, pts in enumerate(_runs(points, ribbon_units)):
+                ax_front.plot(pts[:, 0], pts[:, 1], "o-", label=label if j == 0 else None, **style)
+
         for k, other in enumerate(sweep):
             shade = str(0.85 - 0.5 * k / max(len(sweep), 1))
-            for j, pts in enumerate(_runs(other.front_profile(), ribbon_units)):
-                ax_front.plot(
-                    pts[:, 0],
-                    pts[:, 1],
-                    "o-",
-                    ms=2,
-                    lw=0.6,
-                    color=shade,
-                    label=f"eps = {other.strain:.3g}" if j == 0 else None,
-                )
-        for j, pts in enumerate(_runs(front, ribbon_units)):
-            ax_front.plot(
-                pts[:, 0],
-                pts[:, 1],
-                "o-",
-                ms=3,
-                lw=1.0,
-                color="tab:orange",
-                label=f"ribbon apexes, eps = {p.strain:.3g}" if j == 0 else None,
-            )
+            apexes(other.front_profile(), f"eps = {other.strain:.3g}", ms=2, lw=0.6, color=shade)
+        apexes(front, f"ribbon apexes, eps = {p.strain:.3g}", ms=3, lw=1.0, color="tab:orange")
         ax_front.plot(p.boundary[:, 0], np.zeros(len(p.boundary)), ",", color="0.6")
         ax_front.plot([], [], ".", color="0.6", label="boundary band (grip plane z = 0)")
         if target is not None:

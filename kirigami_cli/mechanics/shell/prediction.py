@@ -20,7 +20,7 @@ import numpy as np
 
 from kirigami_cli.mechanics import elastica, surface
 from kirigami_cli.mechanics.shell.model import ShellModel, ShellState
-from kirigami_cli.tolerances import BUCKLED_RTOL, K_ZERO_TOL
+from kirigami_cli.tolerances import BUCKLED_RTOL
 
 __all__ = ["GRIP_ZONE", "TIP_ZONE", "PeakStrain", "ShellPrediction", "shell_prediction"]
 
@@ -116,9 +116,11 @@ class ShellPrediction:
     grip_size: float
     vertices: int
     newton_iterations: int
-    #: Of a sheet of stacked units: K at each unit's centre (1/mm^2), and the unit
-    #: whose K is the sheet's ``gaussian_curvature`` (the one nearest the centre).
+    #: Of a sheet of stacked units: K at each unit's centre (1/mm^2), its sign as
+    #: ``curvature_sign``'s, and the unit whose K is the sheet's
+    #: ``gaussian_curvature`` (the one nearest the centre).
     unit_curvature: tuple[float, ...] = ()
+    unit_curvature_sign: tuple[int, ...] = ()
     centre_unit: int = -1
 
     # -- the planar Prediction's views ------------------------------------------
@@ -372,8 +374,8 @@ def shell_prediction(model: ShellModel, state: ShellState) -> ShellPrediction:
             surface.centre_gaussian_curvature(mesh.ribbon_x, apex, deflection, kappa, x_centre)
             + 0.0
         )
-    scale_k = gauss * (0.5 * model.x_span) ** 2
-    sign = 0 if abs(scale_k) < K_ZERO_TOL else int(math.copysign(1, scale_k))
+    sign = surface.curvature_sign(gauss, model.x_span)
+    unit_sign = tuple(surface.curvature_sign(k, model.x_span) for k in unit_k)
 
     membrane = e.membrane_strain(state.u)
     curv = e.curvature(state.u)
@@ -451,5 +453,6 @@ def shell_prediction(model: ShellModel, state: ShellState) -> ShellPrediction:
         vertices=int(rest.shape[0]),
         newton_iterations=int(sum(s.iterations for s in model.states)),
         unit_curvature=unit_k,
+        unit_curvature_sign=unit_sign,
         centre_unit=centre_unit,
     )
