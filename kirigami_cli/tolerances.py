@@ -115,3 +115,9 @@ MAX_VALID_STRAIN = 1.5
 #: Fewest ribbons a design may have without a warning: with fewer, straight
 #: ribbons sample the surface too coarsely to stand for it.
 MIN_RIBBONS = 5
+
+#: A search's candidate counts as better than another only by more than this
+#: relative margin: a gain of 1e-15 is rounding, and which way rounding falls
+#: differs between machines' BLAS kernels (one found the vase "improved" by
+#: 4e-15 where another found nothing).
+IMPROVEMENT_RTOL = 1e-9

@@ -116,14 +116,26 @@ def test_small_cases_by_hand():
     "outline", [circle_outline(), droplet_outline()], ids=["circle", "droplet"]
 )
 def test_upper_half_of_a_closed_outline(outline):
+    """The points with y >= 0, those within rounding of the axis on it (y = 0)."""
     half = upper_half(outline)
-    keep = outline[outline[:, 1] >= 0.0]
+    keep = outline[outline[:, 1] >= -1e-12].copy()
+    keep[np.abs(keep[:, 1]) <= 1e-12, 1] = 0.0
+    assert np.count_nonzero(keep[:, 1] == 0.0) >= 1  # the sampled ends are such points
     assert _as_set(half) == _as_set(keep)
     assert len(half) == len(keep)
     assert np.all(np.diff(half[:, 0]) >= 0.0)
     assert np.all(half[:, 1] >= 0.0)
     # whichever point the ring starts at, the half is the same
     np.testing.assert_array_equal(upper_half(np.roll(outline, 37, axis=0)), half)
+
+
+@pytest.mark.parametrize("noise", [-3e-15, 0.0, 3e-15])
+def test_upper_half_is_the_same_whatever_the_sign_of_rounding_on_the_axis(noise):
+    """A tip or grip point on the axis, computed as -3e-15 by one BLAS and +3e-15 by
+    another, is in the half on both (on a machine where it came out negative it had
+    dropped out, and the vase's outline error with it)."""
+    ring = np.array([(10, -2.0), (5, -3.0), (0, noise), (5, 3.0), (10, 2.0)])
+    np.testing.assert_array_equal(upper_half(ring), [(0, 0.0), (5, 3.0), (10, 2.0)])
 
 
 def test_upper_half_keeps_ring_order_of_points_with_equal_x():

@@ -1,6 +1,6 @@
 """design/refine.py: the ``optimize`` method's search, on a small budget.
 
-One refinement of the bundled vase (2 correction nodes, 8 forward solves, 32
+One refinement of the bundled droplet (3 correction nodes, 16 forward solves, 32
 boundary segments per half) is run with every ``build`` and ``verify`` call
 recorded, so the result can be checked against the calls it was made from and
 against fresh predictions.
@@ -24,9 +24,11 @@ from kirigami_cli.geometry.precursor import build_precursor
 from kirigami_cli.io.target_file import load_target, parse_target
 
 SAMPLES = 32
-BUDGET = {"nodes": 2, "max_evaluations": 8}
+# the smallest budget that improves the droplet by more than rounding (8.94 ->
+# 8.69 % at 32 segments; 2 nodes and 8 solves improve no bundled target)
+BUDGET = {"nodes": 3, "max_evaluations": 16}
 # enough for the correction's search (outline only) to take a step
-CORRECTED_BUDGET = {"nodes": 2, "max_evaluations": 24}
+CORRECTED_BUDGET = {"nodes": 3, "max_evaluations": 24}
 
 
 def _sheet_kwargs(sheet) -> dict:
@@ -40,7 +42,7 @@ def _sheet_kwargs(sheet) -> dict:
 
 @pytest.fixture(scope="module")
 def setup():
-    target = load_target(DESIGNS / "vase.toml")
+    target = load_target(DESIGNS / "droplet.toml")
     mp = affine_mapping(target)
     sheet = target.sheet
     kwargs = _sheet_kwargs(sheet)
@@ -92,8 +94,8 @@ def test_result_is_never_worse_than_its_start_and_history_says_so(setup, run):
     assert result.history[0] == pytest.approx(start, rel=1e-12)
     assert result.verification.error.score <= start
     assert result.history[-1] == pytest.approx(result.verification.error.score, rel=1e-12)
-    # this small budget does improve the vase (10.0 -> 8.8 % at 32 segments)
-    assert len(result.history) == 2 and result.history[1] < result.history[0]
+    # this small budget does improve the droplet (8.94 -> 8.69 % at 32 segments)
+    assert len(result.history) == 2 and result.history[1] < 0.99 * result.history[0]
 
 
 def test_evaluations_count_the_start_the_grid_slides_and_the_candidates(run):
@@ -143,7 +145,7 @@ def test_every_candidate_keeps_the_targets_grip_to_grip_length(setup, run):
     _, mp, _, _ = setup
     result, _, verifies = run
     stretched = (1.0 + mp.eps_re) * np.ptp(mp.outline[:, 0])
-    assert stretched == pytest.approx(60.0, rel=1e-9)  # the vase is 60 mm long
+    assert stretched == pytest.approx(60.0, rel=1e-9)  # the droplet is 60 mm long
     for pre, strain, _ in verifies:
         assert (1.0 + strain) * np.ptp(pre.outline[:, 0]) == pytest.approx(stretched, rel=1e-12)
     span = np.ptp(result.precursor.outline[:, 0])

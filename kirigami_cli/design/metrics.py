@@ -209,6 +209,18 @@ def _polyline_distance(points: np.ndarray, line: np.ndarray) -> float:
     return float(np.sqrt(worst))
 
 
+def _like_the_targets_ends(pred_upper: np.ndarray, target_upper: np.ndarray) -> np.ndarray:
+    """The predicted half outline (x increasing) without its point on the axis at an
+    end where the target's half ends off it (a straight grip edge): the outline is
+    compared as a graph over x, and a grip edge's foot, a few micrometres from its
+    corner in x, would read as a drop of the whole edge's height."""
+    keep = np.ones(len(pred_upper), dtype=bool)
+    for end in (0, -1):
+        if target_upper[end, 1] > 0.0 and pred_upper[end, 1] == 0.0 and len(pred_upper) > 2:
+            keep[end] = False
+    return pred_upper[keep]
+
+
 def shape_error(
     target_backbone: np.ndarray,
     target_upper: np.ndarray,
@@ -241,7 +253,7 @@ def shape_error(
     z_t = np.interp(pred_apex[:, 0], target_backbone[:, 0], target_backbone[:, 1])
     dz = np.abs(np.abs(pred_apex[:, 1]) - z_t)
     order = np.argsort(pred_upper[:, 0], kind="stable")
-    px, py = pred_upper[order, 0], pred_upper[order, 1]
+    px, py = _like_the_targets_ends(pred_upper[order], target_upper).T
     inside = (target_upper[:, 0] >= px[0]) & (target_upper[:, 0] <= px[-1])
     dy = np.abs(np.interp(target_upper[inside, 0], px, py) - target_upper[inside, 1])
     if dy.size == 0:

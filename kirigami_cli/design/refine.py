@@ -46,6 +46,7 @@ from kirigami_cli.design.verify import TargetShape, Verification, verify
 from kirigami_cli.errors import ConvergenceError, DesignError
 from kirigami_cli.geometry.outline import close_upper_half, upper_half
 from kirigami_cli.geometry.precursor import Precursor
+from kirigami_cli.tolerances import IMPROVEMENT_RTOL
 
 #: Residual of a parameter set the forward model cannot solve (mm): large, finite,
 #: so the trust region shrinks away from it.
@@ -225,9 +226,9 @@ def refine(
         return out if defect is None else out + defect
 
     def better(check: Verification, than: Verification = first) -> bool:
-        """Lower surface distance, outline no worse."""
+        """Lower surface distance (by more than rounding), outline no worse."""
         return (
-            check.error.score < than.error.score
+            check.error.score < than.error.score * (1.0 - IMPROVEMENT_RTOL)
             and check.error.boundary_max <= than.error.boundary_max
         )
 

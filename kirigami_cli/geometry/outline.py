@@ -8,6 +8,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from kirigami_cli.tolerances import GEOM_TOL
+
 
 def close_upper_half(upper: np.ndarray) -> np.ndarray:
     """Mirror an upper half outline (y >= 0, x increasing) into a closed outline.
@@ -41,9 +43,20 @@ def close_upper_half(upper: np.ndarray) -> np.ndarray:
 
 
 def upper_half(ring: np.ndarray) -> np.ndarray:
-    """The y >= 0 part of a closed outline, x increasing, as (x, y) (mm)."""
-    pts = ring[ring[:, 1] >= 0.0]
-    return pts[np.argsort(pts[:, 0], kind="stable")]
+    """The y >= 0 part of a closed outline, x increasing, as (x, y) (mm).
+
+    A point within rounding (``GEOM_TOL`` of the outline's size) of the axis is on
+    it, as y = 0: a model's tip or grip point computed as y = -1e-16 with one
+    machine's BLAS kernels and +1e-16 with another's is kept on both (such a sign
+    had decided whether a prediction's outline error counted its end).
+    """
+    size = max(1.0, float(np.ptp(ring[:, 0])), float(np.ptp(ring[:, 1])))
+    tol = GEOM_TOL * size
+    pts = ring[ring[:, 1] >= -tol].copy()
+    pts[np.abs(pts[:, 1]) <= tol, 1] = 0.0
+    pts = pts[np.argsort(pts[:, 0], kind="stable")]
+    keep = np.concatenate([[True], np.any(np.diff(pts, axis=0) != 0.0, axis=1)])
+    return pts[keep]
 
 
 def ccw_ring(polygon) -> np.ndarray:
