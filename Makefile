@@ -11,7 +11,7 @@ DESIGNS  := $(wildcard designs/*.toml)
 OUTPUTS  := $(patsubst designs/%.toml,$(OUT)/%.json,$(DESIGNS))
 SOURCES  := $(shell find kirigami_cli -name '*.py')
 
-.PHONY: demo designs test stress lint format bench clean speed-accuracy fig3 golden pictures \
+.PHONY: demo designs test stress lint format bench clean speed-accuracy fig3 golden pictures gripper-rule \
 	shell-refinement fig1-forces validate fidelity engine-fixture
 
 demo: designs
@@ -88,6 +88,13 @@ pictures: $(STAMP)
 fig3: $(STAMP)
 	mkdir -p $(OUT)
 	$(BIN)/python bench/fig3_curvature.py $(OUT)/fig3.png $(OUT)/fig3.csv
+
+# The gripper's design rule: closing angle against k_bo and strain, 3D model, beside
+# the paper's Fig. 7 (about ten minutes); writes out/gripper-rule.{csv,png}: copy
+# them to docs/ on purpose.
+gripper-rule: $(STAMP)
+	mkdir -p $(OUT)
+	$(BIN)/python bench/gripper_rule.py $(OUT)/gripper-rule
 
 # The 3D model (docs/shell-model.md), each a few minutes to tens of minutes:
 # its refinement study on the Fig. 1 circle at eps = 0.30, the force against grip

@@ -8,10 +8,13 @@ geometry (circles of radius 15 mm centred +-CENTRES from the middle, default
 19, the bridge between them overlapping each by the band, default 1 mm;
 ribbons 1.5 mm wide) with those values changed, written to a temporary file.
 
-The closing angle is 180 degrees minus the angle, about the grip axis (X),
-between the two circles' far tips (the sheet's points of largest and smallest
-Y): 0 for the flat sheet, 180 when the tips meet. Each strain continues from the
-previous one (one sweep). Prints a Markdown table; about half a minute a strain.
+The closing angle is kirigami_cli.design.gripper.closing_angle: 180 degrees
+minus the angle, about the grip axis (X), between the two circles' far tips (the
+flat sheet's points of largest and smallest Y): 0 for the flat sheet, 180 when
+the tips meet. `kirigami gripper K_BO --strain ...` reports the same for the
+family of elliptical grippers; bench/gripper_rule.py charts it against k_bo.
+Each strain continues from the previous one (one sweep). Prints a Markdown
+table; about half a minute a strain.
 """
 
 from __future__ import annotations
@@ -20,17 +23,7 @@ import argparse
 import tempfile
 from pathlib import Path
 
-import numpy as np
-
 ROOT = Path(__file__).resolve().parent.parent
-
-
-def closing_angle(positions: np.ndarray) -> float:
-    """Degrees: 180 minus the angle between the far tips' (y, z) about the X axis."""
-    top = positions[int(np.argmax(positions[:, 1])), 1:]
-    bottom = positions[int(np.argmin(positions[:, 1])), 1:]
-    cos = float(top @ bottom / (np.linalg.norm(top) * np.linalg.norm(bottom)))
-    return 180.0 - float(np.degrees(np.arccos(np.clip(cos, -1.0, 1.0))))
 
 
 def variant(band: float, centres: float, ribbon_width: float, radius: float = 15.0) -> str:
@@ -65,6 +58,7 @@ def variant(band: float, centres: float, ribbon_width: float, radius: float = 15
 
 def main() -> None:
     from kirigami_cli.app.predict_run import run_prediction
+    from kirigami_cli.design.gripper import closing_angle, far_tips
 
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--grip", default="jaw", choices=("jaw", "point"))
@@ -86,10 +80,10 @@ def main() -> None:
     print(f"| strain | closing angle ({grips}) | far tips' z (mm) | band peak | grip force |")
     print("|---|---|---|---|---|")
     for p in run.predictions:
-        pos = p.positions
-        z = (pos[int(np.argmax(pos[:, 1])), 2], pos[int(np.argmin(pos[:, 1])), 2])
+        upper, lower = far_tips(p.outline, p.outline_rest)
         print(
-            f"| {p.strain:.2f} | {closing_angle(pos):.1f} deg | {z[0]:.2f}, {z[1]:.2f} "
+            f"| {p.strain:.2f} | {closing_angle(upper, lower):.1f} deg "
+            f"| {upper[2]:.2f}, {lower[2]:.2f} "
             f"| {100 * p.peak_band.value:.1f} % | {p.grip_force:.1f} N |"
         )
 

@@ -559,5 +559,74 @@ def predict(
     _print_run(run, files, quiet)
 
 
+@main.command(
+    epilog="Examples:\n\n\b\n  kirigami gripper 1 -o out      (two circles: designs/gripper.toml)\n"
+    "  kirigami gripper 0.5 --strain 0.1:0.3:3 -o out"
+)
+@click.argument("k_bo", type=float)
+@click.option(
+    "--width",
+    type=float,
+    default=30.0,
+    show_default=True,
+    help="Length along the stretch (mm): the end units' and the gripped edges'.",
+)
+@click.option(
+    "--gap",
+    type=float,
+    default=8.0,
+    show_default=True,
+    help="Distance between the two end units (mm).",
+)
+@click.option("--name", help="File stem [default: gripper-k<K_BO>].")
+@click.option(
+    "--strain",
+    "strain_text",
+    help="Also predict it with the 3D model at this strain or sweep START:STOP:COUNT "
+    "and report its closing angle (about half a minute a strain).",
+)
+@click.option(
+    "--grip",
+    type=click.Choice(defaults.GRIPS),
+    default="jaw",
+    show_default=True,
+    help="3D model's grip (as predict's).",
+)
+@_output_dir
+@click.option(
+    "--format",
+    "formats",
+    default="dxf,svg,json",
+    show_default=True,
+    help="Comma-separated design outputs: dxf, svg, json, png (NAME.toml is always "
+    "written; NAME-closing.csv with --strain).",
+)
+@_sheet_options("1.5 mm ribbons, 0.2 mm slits, 1 mm band", "PET 0.127 mm")
+@click.option("-q", "--quiet", is_flag=True, help="Print nothing on success.")
+def gripper(k_bo, width, gap, name, strain_text, grip, output_dir, formats, quiet, **sheet):
+    """Lay out a gripper of normalised boundary curvature K_BO, and how far it closes.
+
+    Two elliptical end units (semi-axes WIDTH/2 along the stretch, K_BO times that
+    across it: their boundary curvature at the far tip is K_BO / (WIDTH/2)) bridged
+    by a biconcave unit; K_BO = 1 is two circles. Writes NAME.toml (a [precursor]
+    file for design and predict) and its cut files.
+    """
+    from kirigami_cli.app.gripper_run import run_gripper
+    from kirigami_cli.io.export import write_outputs
+
+    chosen = _choose(formats, defaults.DESIGN_FORMATS)
+    strains = _strains(strain_text) if strain_text is not None else None
+    if strains is not None and any(b <= a for a, b in zip(strains, strains[1:], strict=False)):
+        raise InputError("the strains of a gripper's sweep must increase", field="--strain")
+    fields = {f"sheet.{key}": _flag(key) for key in _SHEET_KEYS}
+    with _as_options("width", "gap", *_SHEET_KEYS, k_bo="K_BO", **fields), _progress(quiet):
+        run = run_gripper(
+            k_bo, width=width, gap=gap, name=name, sheet=sheet, strains=strains, grip=grip
+        )
+    files = run.files(output_dir, chosen)
+    write_outputs(files)
+    _print_run(run, files, quiet)
+
+
 if __name__ == "__main__":  # pragma: no cover
     main()

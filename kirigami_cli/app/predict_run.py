@@ -5,6 +5,7 @@ Renders strings/bytes only; :func:`kirigami_cli.io.export.write_outputs` writes 
 
 from __future__ import annotations
 
+from collections.abc import Iterator
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, cast
@@ -305,6 +306,15 @@ def pick_model(tolerance: float) -> str:
 
 
 def _shell_sweep(src: Source, strains, refinement, grip, grip_size) -> list:
+    return list(shell_sweep(src, strains, refinement=refinement, grip=grip, grip_size=grip_size))
+
+
+def shell_sweep(
+    src: Source, strains, *, refinement: int = MESH_REFINEMENT, grip: str = GRIP, grip_size=None
+) -> Iterator:
+    """The 3D model's predictions of ``src`` at ``strains`` (increasing), one at a
+    time, each continued from the last: a caller that catches the model's
+    :class:`~kirigami_cli.errors.DesignError` keeps the strains reached before it."""
     from kirigami_cli.mechanics.shell import ShellModel, shell_prediction
 
     model = ShellModel(
@@ -319,7 +329,8 @@ def _shell_sweep(src: Source, strains, refinement, grip, grip_size) -> list:
         # a side set against the neighbours' holds only if pressed there first
         press=not src.all_up,
     )
-    return [shell_prediction(model, model.solve(eps)) for eps in strains]
+    for eps in strains:
+        yield shell_prediction(model, model.solve(eps))
 
 
 def run_prediction(

@@ -21,9 +21,15 @@ from kirigami_cli.io.target_file import (
     _Table,
 )
 from kirigami_cli.limits import MAX_SIZE, MAX_UNITS
-from kirigami_cli.tolerances import JOIN_TOL
+from kirigami_cli.tolerances import GEOM_TOL, JOIN_TOL
 
-__all__ = ["ARRANGEMENTS", "POP_SIDES", "is_precursor_file", "parse_precursor"]
+__all__ = [
+    "ARRANGEMENTS",
+    "POP_SIDES",
+    "is_precursor_file",
+    "parse_precursor",
+    "precursor_document",
+]
 
 
 def is_precursor_file(data: dict) -> bool:
@@ -129,6 +135,11 @@ def _outline_ring(table: _Table, base: Path, samples: int) -> np.ndarray:
 
     curve = _curve(table, base)
     pts = curve.sample(samples)
+    # a sample a rounding error from a segment's joint (Beziers of equal length put
+    # one on every joint) would leave a sliver edge that the 3D mesher cannot
+    # join across: keep the joint alone
+    step = np.hypot(*np.diff(pts, axis=0).T)
+    pts = pts[np.concatenate([[True], step > GEOM_TOL])]
     if curve.is_closed:
         ring = pts[:-1]
         _check_simple(ring, table.path)
@@ -141,3 +152,75 @@ def _outline_ring(table: _Table, base: Path, samples: int) -> np.ndarray:
         )
     pts[:, 1] = np.maximum(pts[:, 1], 0.0)
     return close_upper_half(pts)
+
+
+def precursor_document(
+    name: str,
+    description: str,
+    units: list[tuple[list[dict], str]],
+    sheet: dict[str, float | str],
+    *,
+    arrange: str = "drawn",
+    comments: tuple[str, ...] = (),
+) -> str:
+    """The text of a ``[precursor]`` file of units, as :func:`parse_precursor` reads it.
+
+    Parameters
+    ----------
+    name, description : str
+        The file's ``name`` and ``description``.
+    units : list of (segments, pop)
+        Each unit's outline as the format's segment tables (``{"type": "line",
+        "start": [x, y], ...}``) and its ``pop`` side.
+    sheet : dict
+        The ``[sheet]`` table (numbers in mm, the material's name).
+    arrange : str
+        One of :data:`ARRANGEMENTS`.
+    comments : tuple of str
+        Lines written at the top as ``#`` comments.
+
+    Returns
+    -------
+    str
+        TOML text; numbers as Python's shortest round-trip repr, so the same
+        input gives the same bytes.
+    """
+    if arrange not in ARRANGEMENTS:
+        raise ValueError(f"arrange must be one of {ARRANGEMENTS}, not {arrange!r}")
+    lines = [f"# {c}" if c else "#" for c in comments]
+    lines += [
+        f"name = {_toml(name)}",
+        'units = "mm"',
+        f"description = {_toml(description)}",
+        "",
+        "[precursor]",
+        f"arrange = {_toml(arrange)}",
+        "units = [",
+    ]
+    for segments, pop in units:
+        if pop not in POP_SIDES:
+            raise ValueError(f"pop must be one of {tuple(POP_SIDES)}, not {pop!r}")
+        lines.append("  { segments = [")
+        lines += [f"      {_toml(seg)}," for seg in segments]
+        lines.append(f"    ], pop = {_toml(pop)} }},")
+    lines += ["]", "", "[sheet]"]
+    lines += [f"{key} = {_toml(value)}" for key, value in sheet.items()]
+    return "\n".join(lines) + "\n"
+
+
+def _toml(value) -> str:
+    """One TOML value: a string, number, array or inline table."""
+    if isinstance(value, str):
+        return '"' + value.replace("\\", "\\\\").replace('"', '\\"') + '"'
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, int | float):
+        value = float(value)
+        if not np.isfinite(value):
+            raise ValueError(f"a TOML number must be finite, not {value}")
+        return repr(value)
+    if isinstance(value, list | tuple):
+        return "[" + ", ".join(_toml(v) for v in value) + "]"
+    if isinstance(value, dict):
+        return "{ " + ", ".join(f"{k} = {_toml(v)}" for k, v in value.items()) + " }"
+    raise TypeError(f"cannot write {type(value).__name__} as TOML")
