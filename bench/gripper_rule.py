@@ -1,7 +1,10 @@
 """The gripper's design rule: closing angle against k_bo and strain, 3D model.
 
 Run:  .venv/bin/python bench/gripper_rule.py OUT_STEM [--k-bo 0.4,0.5,...] [--strains 0.1,0.2,0.3]
-      (make gripper-rule: OUT_STEM = out/gripper-rule; about 10 minutes)
+      (make gripper-rule: OUT_STEM = out/gripper-rule; about 20 minutes, 13 of them
+      the 3D model failing to follow k_bo = 2 past eps = 0.19)
+      .venv/bin/python bench/gripper_rule.py OUT_STEM --chart-only  (redraw OUT_STEM.png
+      from OUT_STEM.csv)
 
 For each k_bo, the gripper of ``kirigami gripper K_BO`` (width 30 mm, gap 8 mm,
 the bundled sheet: PET 0.127 mm, 1.5 mm ribbons, 1 mm band) is stretched in jaw
@@ -33,7 +36,12 @@ def main() -> None:
     parser.add_argument("out_stem", type=Path)
     parser.add_argument("--k-bo", default="0.4,0.5,0.75,1,1.25,1.5,2")
     parser.add_argument("--strains", default="0.1,0.2,0.3")
+    parser.add_argument("--chart-only", action="store_true")
     args = parser.parse_args()
+    if args.chart_only:
+        rows = _read(args.out_stem.with_suffix(".csv"))
+        _chart(rows, sorted({c.strain for _, c, _, _ in rows}), args.out_stem.with_suffix(".png"))
+        return
     k_values = [float(k) for k in args.k_bo.split(",")]
     strains = [float(s) for s in args.strains.split(",")]
     rows, notes = [], {}
@@ -77,6 +85,17 @@ def main() -> None:
         print(f"k_bo {k:g}: {why}")
 
 
+def _read(path: Path) -> list:
+    """The rows of a CSV this script wrote, as ``(k_bo, Closing, touching, seconds)``."""
+    from kirigami_cli.app.gripper_run import Closing
+
+    rows = []
+    for line in path.read_text(encoding="utf-8").splitlines()[1:]:
+        k, eps, angle, gap, touch, band, force = (float(v) for v in line.split(","))
+        rows.append((k, Closing(eps, angle, gap, band / 100.0, force), bool(touch), 0.0))
+    return rows
+
+
 def _chart(rows, strains, path: Path) -> None:
     import matplotlib
 
@@ -90,7 +109,14 @@ def _chart(rows, strains, path: Path) -> None:
             ax.plot(*zip(*pts, strict=True), "o-", label=f"3D model, eps {eps:g}")
     ax.plot(*zip(*PAPER, strict=True), "ks--", label="paper, Fig. 7a-c (max. strain)")
     ax.axhline(180.0, color="grey", lw=0.8, ls=":")
-    ax.text(0.02, 182.0, "tips together (our 180)", color="grey", fontsize=8)
+    ax.text(
+        0.01,
+        183.0,
+        "tips together (our 180)",
+        color="grey",
+        fontsize=8,
+        transform=ax.get_yaxis_transform(),
+    )
     ax.set_xlabel("normalised boundary curvature k_bo = kappa_tip * width / 2")
     ax.set_ylabel("closing angle (deg)")
     ax.set_ylim(-5, 215)

@@ -15,6 +15,7 @@ from pathlib import Path
 import numpy as np
 
 from kirigami_cli.app.design_run import DesignRun, run_design
+from kirigami_cli.defaults import KNOWN_ERROR
 from kirigami_cli.design.gripper import (
     GripperSpec,
     closing_angle,
@@ -103,8 +104,8 @@ class GripperRun:
         ]
         if self.closing:
             lines.append(
-                f"  closing (3D model, {self.grip} grips; 0 flat, 180 tips together; "
-                "known error: docs/shell-model.md):"
+                f"  closing (3D model, {self.grip} grips, known error {KNOWN_ERROR['shell']:g} % "
+                "of length; 0 flat, 180 tips together):"
             )
             for c in self.closing:
                 touch = ", tips touch" if c.touching(self.thickness) else ""
