@@ -6,7 +6,8 @@ Run:  .venv/bin/python bench/gripper_rule.py OUT_STEM [--k-bo 0.4,0.5,...] [--st
       .venv/bin/python bench/gripper_rule.py OUT_STEM --chart-only  (redraw OUT_STEM.png
       from OUT_STEM.csv)
 
-For each k_bo, the gripper of ``kirigami gripper K_BO`` (width 30 mm, gap 8 mm,
+For each k_bo, the gripper of ``kirigami gripper K_BO`` (width 30 mm, or with
+``--semi-axis-across B`` the width 2 B / k_bo that keeps the units B across; gap 8 mm,
 the bundled sheet: PET 0.127 mm, 1.5 mm ribbons, 1 mm band) is stretched in jaw
 grips through the strains (one sweep, as `kirigami gripper K_BO --strain ...`),
 and its closing angle (0 flat, 180 with the far tips together), tip gap, band
@@ -37,6 +38,12 @@ def main() -> None:
     parser.add_argument("--k-bo", default="0.4,0.5,0.75,1,1.25,1.5,2")
     parser.add_argument("--strains", default="0.1,0.2,0.3")
     parser.add_argument("--chart-only", action="store_true")
+    parser.add_argument(
+        "--semi-axis-across",
+        type=float,
+        help="hold the end units' semi-axis across the stretch at this (mm) and let the "
+        "width follow (2 x it / k_bo), instead of holding the width at 30 mm",
+    )
     args = parser.parse_args()
     if args.chart_only:
         rows = _read(args.out_stem.with_suffix(".csv"))
@@ -48,7 +55,8 @@ def main() -> None:
     for k in k_values:
         t0 = time.perf_counter()
         try:
-            run = run_gripper(k, strains=strains, grip="jaw")
+            width = 30.0 if args.semi_axis_across is None else 2.0 * args.semi_axis_across / k
+            run = run_gripper(k, width=width, strains=strains, grip="jaw")
         except DesignError as exc:
             notes[k] = str(exc)
             continue
