@@ -275,3 +275,17 @@ def test_a_sweep_the_3d_model_cannot_finish_keeps_the_strains_it_reached(monkeyp
     assert "the tips do not touch up to eps 0.1" in run.summary()
     with pytest.raises(DesignError, match="past eps = 0.2"):
         gripper_run.run_gripper(1.0, strains=[0.2])
+
+
+@pytest.mark.slow
+def test_in_the_3d_model_a_flatter_gripper_closes_further():
+    """The model's design rule (docs/gripper-rule.csv, about 25 s): at eps 0.2 the
+    k_bo = 0.5 gripper closes to about 64 degrees, the circles (k_bo = 1) to about
+    35. The paper's trend is the other way (README, "The gripper's design rule"):
+    this pins the model's, so a change to it is seen."""
+    from kirigami_cli.app.gripper_run import run_gripper
+
+    flat, circles = (run_gripper(k, strains=[0.1, 0.2]).closing[-1] for k in (0.5, 1.0))
+    assert flat.angle == pytest.approx(64.3, abs=2.0)
+    assert circles.angle == pytest.approx(34.9, abs=2.0)
+    assert flat.tip_gap < circles.tip_gap and not flat.touching(0.127)
