@@ -239,42 +239,57 @@ def test_a_small_gripper_closes_in_the_3d_model(cli, tmp_path):
     assert "the tips do not touch up to eps 0.2" in out.stdout
 
 
-def test_a_sweep_the_3d_model_cannot_finish_keeps_the_strains_it_reached(monkeypatch, tmp_path):
-    """The 3D model gives up past the first strain: that strain's closing is kept,
-    the reason is a warning naming where the closing stops, and a sweep that
-    reaches no strain at all is the model's error."""
-    from types import SimpleNamespace
-
+def test_a_sweep_the_3d_model_cannot_finish_keeps_the_strains_it_reached(monkeypatch):
+    """The 3D model gives up past the first strain (a half-size gripper): that
+    strain's closing is kept with predict's warnings for it, the reason is a
+    warning naming where the closing stops, and a sweep that reaches no strain
+    at all is the model's error."""
     from kirigami_cli.app import gripper_run, predict_run
     from kirigami_cli.errors import DesignError
 
-    rest = np.array([[0.0, 34.0, 0.0], [0.0, -34.0, 0.0], [15.0, 0.0, 0.0]])
-    bent = np.array([[0.0, 30.0, -10.0], [0.0, -30.0, -10.0], [15.0, 0.0, 0.0]])
-    reached = SimpleNamespace(
-        strain=0.1,
-        outline=bent,
-        outline_rest=rest,
-        peak_band=SimpleNamespace(value=0.02),
-        grip_force=3.0,
-    )
+    real = predict_run.shell_sweep
 
     def gives_up(src, strains, **kwargs):
-        for eps in strains:
-            if eps > 0.1:
-                raise DesignError(f"the 3D model could not follow the sheet past eps = {eps:g}")
-            yield reached
+        if strains[0] > 0.1:
+            raise DesignError(f"the 3D model could not follow the sheet past eps = {strains[0]:g}")
+        yield from real(src, strains[:1], **kwargs)
+        raise DesignError(f"the 3D model could not follow the sheet past eps = {strains[0]:g}")
 
     monkeypatch.setattr(predict_run, "shell_sweep", gives_up)
-    run = gripper_run.run_gripper(1.0, strains=[0.1, 0.2])
+    small = {"width": 15.0, "gap": 4.0}
+    run = gripper_run.run_gripper(1.0, strains=[0.1, 0.2], **small)
     (closing,) = run.closing
-    assert closing.angle == pytest.approx(2 * np.degrees(np.arctan2(10.0, 30.0)))
-    assert closing.tip_gap == pytest.approx(60.0)
+    assert closing.strain == 0.1 and 0.0 < closing.angle < 90.0
     assert run.warnings[-1] == (
-        "the 3D model could not follow the sheet past eps = 0.2: closing reported up to eps 0.1"
+        "the 3D model could not follow the sheet past eps = 0.1: closing reported up to eps 0.1"
     )
     assert "the tips do not touch up to eps 0.1" in run.summary()
     with pytest.raises(DesignError, match="past eps = 0.2"):
-        gripper_run.run_gripper(1.0, strains=[0.2])
+        gripper_run.run_gripper(1.0, strains=[0.2], **small)
+
+
+def test_the_3d_models_warnings_are_predicts(cli, tmp_path):
+    """The circles at eps 0.3 in the same words as `kirigami predict` of their file:
+    bands past PET's limit."""
+    out = cli("gripper", "1", "--width", "15", "--gap", "4", "--strain", "0.3", "-o", tmp_path)
+    assert out.code == 0, out.stderr
+    again = cli(
+        "predict",
+        tmp_path / "gripper-k1.toml",
+        "--strain",
+        "0.3",
+        "--model",
+        "shell",
+        "--grip",
+        "jaw",
+        "-o",
+        tmp_path / "p",
+    )
+    assert again.code == 0, again.stderr
+    warned = [line for line in out.stderr.splitlines() if line.startswith("kirigami: warning:")]
+    assert warned and warned == [
+        line for line in again.stderr.splitlines() if line.startswith("kirigami: warning:")
+    ]
 
 
 @pytest.mark.slow

@@ -464,8 +464,22 @@ def test_an_interrupted_run_leaves_the_old_or_the_new_set(tmp_path_factory, dela
     assert now in (old, new), "a mixed set of outputs"
 
 
+def _catches(pid: int, signum: int) -> bool:
+    """Whether process ``pid`` has a handler for ``signum`` (Linux: /proc/PID/status)."""
+    try:
+        status = Path(f"/proc/{pid}/status").read_text()
+    except OSError:
+        return False
+    mask = next(line.split()[1] for line in status.splitlines() if line.startswith("SigCgt:"))
+    return bool(int(mask, 16) >> (signum - 1) & 1)
+
+
 def test_sigterm_through_the_command_is_one_line(tmp_path):
-    """The CLI turns SIGTERM into a clean exit 143 that leaves nothing behind."""
+    """The CLI turns SIGTERM into a clean exit 143 that leaves nothing behind.
+
+    The signal goes once the command has its handler (on a loaded machine the
+    start-up alone took more than the 0.8 s this test once waited blind, and the
+    default action killed the process)."""
     exe = Path(sys.executable).with_name("kirigami")
     with subprocess.Popen(
         [str(exe), "design", str(DESIGNS / "vase.toml"), "-o", str(tmp_path / "o")]
@@ -474,7 +488,12 @@ def test_sigterm_through_the_command_is_one_line(tmp_path):
         stderr=subprocess.PIPE,
         text=True,
     ) as proc:
-        time.sleep(0.8)  # inside the design, long before any file is written
+        deadline = time.monotonic() + 60.0
+        while not _catches(proc.pid, signal.SIGTERM) and time.monotonic() < deadline:
+            if proc.poll() is not None or not Path("/proc").is_dir():
+                break
+            time.sleep(0.02)
+        time.sleep(0.3)  # inside the design, long before any file is written
         proc.send_signal(signal.SIGTERM)
         _, err = proc.communicate(timeout=60)
     assert proc.returncode == 143, err

@@ -71,6 +71,8 @@ class GripperRun:
     thickness: float
     #: Why the 3D model stopped before the last strain asked for ("" if it did not).
     stopped: str = ""
+    #: What ``predict`` warns of for the strains reached (material, contact, rolling).
+    model_warnings: tuple[str, ...] = ()
 
     def files(self, directory: Path, formats) -> dict[Path, str | bytes]:
         """NAME.toml, the design's files and, after a prediction, NAME-closing.csv."""
@@ -120,10 +122,11 @@ class GripperRun:
 
     @property
     def warnings(self) -> tuple[str, ...]:
+        out = self.design.warnings + self.model_warnings
         if not self.stopped:
-            return self.design.warnings
+            return out
         last = self.closing[-1].strain
-        return (*self.design.warnings, f"{self.stopped}: closing reported up to eps {last:g}")
+        return (*out, f"{self.stopped}: closing reported up to eps {last:g}")
 
 
 def run_gripper(
@@ -178,30 +181,40 @@ def run_gripper(
     text = precursor_document(name, description, units, values, comments=comments)
     closing: tuple[Closing, ...] = ()
     stopped = ""
+    model_warnings: tuple[str, ...] = ()
     with tempfile.TemporaryDirectory() as tmp:
         path = Path(tmp) / f"{name}.toml"
         path.write_text(text, encoding="utf-8")
         design = run_design(path)
         if strains:
-            closing, stopped = _closing(path, strains, grip)
+            closing, stopped, model_warnings = _closing(path, strains, grip)
     thickness = design.design.target.sheet.thickness
-    return GripperRun(spec, name, text, design, closing, grip, thickness, stopped)
+    return GripperRun(spec, name, text, design, closing, grip, thickness, stopped, model_warnings)
 
 
-def _closing(path: Path, strains: list[float], grip: str) -> tuple[tuple[Closing, ...], str]:
-    """The closing at each strain the 3D model reaches, and why it stopped (or "")."""
-    from kirigami_cli.app.predict_run import shell_sweep
+def _closing(path: Path, strains: list[float], grip: str):
+    """The closing at each strain the 3D model reaches, why it stopped (or ""), and
+    what ``predict`` would warn of for those strains (material, contact, rolling)."""
+    from kirigami_cli.app.predict_run import PredictionRun, shell_sweep
     from kirigami_cli.app.sources import load_source
+    from kirigami_cli.geometry.contact import sheet_contacts
 
-    out: list[Closing] = []
+    src = load_source(path)
+    predictions: list = []
+    stopped = ""
     try:
-        for p in shell_sweep(load_source(path), strains, grip=grip):
-            upper, lower = far_tips(p.outline, p.outline_rest)
-            gap = float(np.linalg.norm(upper - lower))
-            angle = closing_angle(upper, lower)
-            out.append(Closing(p.strain, angle, gap, p.peak_band.value, p.grip_force))
+        for p in shell_sweep(src, strains, grip=grip):
+            predictions.append(p)
     except DesignError as exc:
-        if not out:
+        if not predictions:
             raise
-        return tuple(out), str(exc)
-    return tuple(out), ""
+        stopped = str(exc)
+    out = []
+    for p in predictions:
+        upper, lower = far_tips(p.outline, p.outline_rest)
+        gap = float(np.linalg.norm(upper - lower))
+        angle = closing_angle(upper, lower)
+        out.append(Closing(p.strain, angle, gap, p.peak_band.value, p.grip_force))
+    contacts = tuple(sheet_contacts(predictions[-1], src.precursor, src.thickness))
+    run = PredictionRun(src, "shell", tuple(predictions), contacts=contacts)
+    return tuple(out), stopped, run.warnings
