@@ -601,7 +601,7 @@ def predict(
     help="Comma-separated design outputs: dxf, svg, json, png (NAME.toml is always "
     "written; NAME-closing.csv with --strain).",
 )
-@_sheet_options("1.5 mm ribbons, 0.2 mm slits, 1 mm band", "PET 0.127 mm")
+@_sheet_options("the bundled gripper's", "the bundled gripper's")
 @click.option("-q", "--quiet", is_flag=True, help="Print nothing on success.")
 def gripper(k_bo, width, gap, name, strain_text, grip, output_dir, formats, quiet, **sheet):
     """Lay out a gripper of normalised boundary curvature K_BO, and how far it closes.
@@ -609,7 +609,9 @@ def gripper(k_bo, width, gap, name, strain_text, grip, output_dir, formats, quie
     Two elliptical end units (semi-axes WIDTH/2 along the stretch, K_BO times that
     across it: their boundary curvature at the far tip is K_BO / (WIDTH/2)) bridged
     by a biconcave unit; K_BO = 1 is two circles. Writes NAME.toml (a [precursor]
-    file for design and predict) and its cut files.
+    file for design and predict) and its cut files. The sheet is the bundled
+    gripper's (PET 0.127 mm, 1.5 mm ribbons, 0.2 mm slits, 1 mm band) unless the
+    options say otherwise.
     """
     from kirigami_cli.app.gripper_run import run_gripper
     from kirigami_cli.io.export import write_outputs
