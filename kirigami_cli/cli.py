@@ -2,19 +2,21 @@
 
 from __future__ import annotations
 
-import math
 import signal
 import sys
-import threading
-import time
 from collections.abc import Iterator
 from contextlib import contextmanager
 from pathlib import Path
-from typing import Any
 
 import click
 
-from kirigami_cli import __version__, defaults, progress
+from kirigami_cli import __version__, defaults
+from kirigami_cli.app.terminal import (
+    Terminated,
+    handle_termination,
+    progress_lines,
+    restore_handlers,
+)
 from kirigami_cli.errors import InputError, KirigamiError
 from kirigami_cli.io.inputs import printable
 from kirigami_cli.limits import (
@@ -127,7 +129,7 @@ class _Group(click.Group):
     """
 
     def main(self, args=None, prog_name=None, complete_var=None, standalone_mode=True, **extra):
-        handlers = _handle_termination()
+        handlers = handle_termination()
         try:
             result = super().main(args, prog_name, complete_var, standalone_mode=False, **extra)
         except KirigamiError as exc:
@@ -145,46 +147,13 @@ class _Group(click.Group):
         except Terminated as exc:
             _fail(f"terminated by {signal.Signals(exc.signum).name}", 128 + exc.signum)
         finally:
-            _restore_handlers(handlers)
+            restore_handlers(handlers)
         sys.exit(result if isinstance(result, int) else 0)
 
 
 def _fail(message: str, code: int):
     click.echo(f"kirigami: error: {printable(' '.join(message.split()))}", err=True)
     sys.exit(code)
-
-
-class Terminated(BaseException):
-    """Raised by the SIGTERM/SIGHUP handler, so cleanup runs as for Ctrl-C."""
-
-    def __init__(self, signum: int):
-        super().__init__(signum)
-        self.signum = signum
-
-
-def _raise_terminated(signum, frame):
-    raise Terminated(signum)
-
-
-def _handle_termination() -> dict:
-    """Turn SIGTERM and SIGHUP into :class:`Terminated` (unless they are ignored, as
-    under nohup), so an output set being written is finished or rolled back.
-
-    Returns the previous handlers, for :func:`_restore_handlers`.
-    """
-    previous: dict[int, Any] = {}
-    if threading.current_thread() is not threading.main_thread():
-        return previous  # only the main thread may set handlers
-    for name in ("SIGTERM", "SIGHUP"):
-        signum = getattr(signal, name, None)
-        if signum is not None and signal.getsignal(signum) == signal.SIG_DFL:
-            previous[signum] = signal.signal(signum, _raise_terminated)
-    return previous
-
-
-def _restore_handlers(previous: dict) -> None:
-    for signum, handler in previous.items():
-        signal.signal(signum, handler)
 
 
 @click.group(cls=_Group, context_settings={"help_option_names": ["-h", "--help"]})
@@ -329,40 +298,11 @@ def design(target, output_dir, formats, preview, no_verify, quiet, **options):
         run_options = design_options(verify=not no_verify, **options)
     if no_verify and options["method"] in ("optimize", "auto"):
         raise InputError(f"--method {options['method']} needs the forward model; drop --no-verify")
-    with _progress(quiet):
+    with progress_lines(quiet):
         run = run_design(target, run_options, sheet_overrides=sheet)
     files = run.files(output_dir, chosen)
     write_outputs(files)
     _print_run(run, files, quiet)
-
-
-@contextmanager
-def _progress(quiet: bool, stream=None, clock=time.monotonic):
-    """While the block runs, show the work's progress lines on stderr, each over
-    the last, at most five a second; only on a terminal and never with -q (a log
-    or a pipe gets none), and the line is wiped before anything else is printed."""
-    stream = sys.stderr if stream is None else stream
-    if quiet or not stream.isatty():
-        yield
-        return
-    last = [-math.inf]
-    shown = [False]
-
-    def show(line: str) -> None:
-        now = clock()
-        if now - last[0] >= 0.2:
-            last[0] = now
-            stream.write(f"\r\x1b[K{printable(line)[:120]}")
-            stream.flush()
-            shown[0] = True
-
-    try:
-        with progress.listening(show):
-            yield
-    finally:
-        if shown[0]:
-            stream.write("\r\x1b[K")
-            stream.flush()
 
 
 @main.command(
@@ -538,7 +478,7 @@ def predict(
     check_optional(grip_size, "--grip-size", hi=MAX_SIZE)
     check_number(tolerance, "--tolerance", lo=0.0, hi=100.0)
     strains = _strains(strain_text) if strain_text is not None else None
-    with _as_options("strain", "material", "buckling", units="--dxf-units"), _progress(quiet):
+    with _as_options("strain", "material", "buckling", units="--dxf-units"), progress_lines(quiet):
         run = run_prediction(
             source,
             strains,
@@ -621,7 +561,7 @@ def gripper(k_bo, width, gap, name, strain_text, grip, output_dir, formats, quie
     if strains is not None and any(b <= a for a, b in zip(strains, strains[1:], strict=False)):
         raise InputError("the strains of a gripper's sweep must increase", field="--strain")
     fields = {f"sheet.{key}": _flag(key) for key in _SHEET_KEYS}
-    with _as_options("width", "gap", *_SHEET_KEYS, k_bo="K_BO", **fields), _progress(quiet):
+    with _as_options("width", "gap", *_SHEET_KEYS, k_bo="K_BO", **fields), progress_lines(quiet):
         run = run_gripper(
             k_bo, width=width, gap=gap, name=name, sheet=sheet, strains=strains, grip=grip
         )

@@ -224,7 +224,7 @@ class _Terminal:
 
 def test_progress_lines_go_to_a_terminal_over_each_other_and_are_wiped():
     from kirigami_cli import progress
-    from kirigami_cli.cli import _progress
+    from kirigami_cli.app.terminal import progress_lines as _progress
 
     ticks = iter([0.0, 0.1, 0.3, 0.35, 0.6])
     term = _Terminal()
@@ -240,7 +240,7 @@ def test_progress_lines_go_to_a_terminal_over_each_other_and_are_wiped():
 @pytest.mark.parametrize("quiet, tty", [(True, True), (False, False)])
 def test_no_progress_with_quiet_or_off_a_terminal(quiet, tty):
     from kirigami_cli import progress
-    from kirigami_cli.cli import _progress
+    from kirigami_cli.app.terminal import progress_lines as _progress
 
     term = _Terminal(tty)
     with _progress(quiet, stream=term):

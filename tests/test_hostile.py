@@ -413,7 +413,7 @@ _WRITER = textwrap.dedent(
     import sys
     from pathlib import Path
     import signal
-    from kirigami_cli.cli import _handle_termination
+    from kirigami_cli.app.terminal import handle_termination as _handle_termination
     from kirigami_cli.io.export.files import write_outputs
 
     # as in a terminal, even when the tests run as a background job (SIGINT ignored)

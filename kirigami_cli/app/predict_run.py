@@ -305,10 +305,6 @@ def pick_model(tolerance: float) -> str:
     return LADDER[-1]
 
 
-def _shell_sweep(src: Source, strains, refinement, grip, grip_size) -> list:
-    return list(shell_sweep(src, strains, refinement=refinement, grip=grip, grip_size=grip_size))
-
-
 def shell_sweep(
     src: Source, strains, *, refinement: int = MESH_REFINEMENT, grip: str = GRIP, grip_size=None
 ) -> Iterator:
@@ -410,7 +406,9 @@ def run_prediction(
                 "the buckling sequence comes from the planar models: use --model energy",
                 field="buckling",
             )
-        swept = tuple(_shell_sweep(src, ascending, refinement, grip, grip_size))
+        swept = tuple(
+            shell_sweep(src, ascending, refinement=refinement, grip=grip, grip_size=grip_size)
+        )
     else:
         swept = forward.sweep(src.precursor, ascending, **kwargs)
     asked = {int(i): swept[k] for k, i in enumerate(order)}

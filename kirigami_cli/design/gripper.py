@@ -34,6 +34,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from kirigami_cli.errors import InputError
+from kirigami_cli.tolerances import OUTPUT_DECIMALS
 from kirigami_cli.validation import check_number
 
 __all__ = [
@@ -101,8 +103,6 @@ def gripper_spec(k_bo, width, gap, boundary_width, ribbon_width) -> GripperSpec:
     InputError
         Naming the parameter (``k_bo``, ``width``, ``gap``, ``boundary_width``).
     """
-    from kirigami_cli.errors import InputError
-
     k_bo = check_number(k_bo, "k_bo", lo=K_BO_RANGE[0], hi=K_BO_RANGE[1])
     width = check_number(width, "width", lo=5.0, hi=500.0)
     band = check_number(boundary_width, "boundary_width", hi=0.1 * width)
@@ -140,8 +140,7 @@ def _piece(centre, a, b, start_deg: float) -> dict:
         return np.array([-a * math.sin(t), b * math.cos(t)]) * k
 
     p0, p3 = point(t0), point(t1)
-    points = [[_round(v) for v in p] for p in (p0, p0 + handle(t0), p3 - handle(t1), p3)]
-    return {"type": "bezier", "points": points}
+    return {"type": "bezier", "points": _rounded([p0, p0 + handle(t0), p3 - handle(t1), p3])}
 
 
 def _pieces(centre, a, b, start_deg: float, span_deg: float) -> list[dict]:
@@ -149,17 +148,14 @@ def _pieces(centre, a, b, start_deg: float, span_deg: float) -> list[dict]:
     return [_piece(centre, a, b, start_deg + i * _PIECE_DEG) for i in range(count)]
 
 
-def _round(value: float) -> float:
-    # the file's coordinates to a nanometre: byte-stable across platforms
-    return round(float(value), 6) + 0.0
+def _rounded(points) -> list[list[float]]:
+    """Points as the file's coordinates: rounded as every output's are (byte-stable)."""
+    return (np.round(np.asarray(points, dtype=float), OUTPUT_DECIMALS) + 0.0).tolist()
 
 
 def _line(start, end) -> dict:
-    return {
-        "type": "line",
-        "start": [_round(start[0]), _round(start[1])],
-        "end": [_round(end[0]), _round(end[1])],
-    }
+    first, last = _rounded([start, end])
+    return {"type": "line", "start": first, "end": last}
 
 
 def gripper_units(spec: GripperSpec) -> list[list[dict]]:
