@@ -509,8 +509,16 @@ def test_mesh_leaves_the_flat_strip_off_the_end_edges(vase_energy):
     verts, faces = p.surface_mesh(samples=9)
     n, ring = p.m.size, len(p.boundary)
     assert len(p.end_edge_segments) == 2
-    assert verts.shape == (n * 9 * 2 + 2 * ring, 3)
-    assert faces.shape == (n * 8 * 2 + 2 * (ring - 2), 3)
+    ribbons_and_strip = n * 9 * 2 + 2 * ring
+    assert faces[: n * 8 * 2 + 2 * (ring - 2)].max() < ribbons_and_strip
+    # then the solid ends: flat, at the sheet's two ends only
+    caps = verts[ribbons_and_strip:]
+    assert caps.size and np.all(caps[:, 2] == 0.0)
+    inner = ~p.end_edge
+    x_from = p.ribbon_x[inner].min()
+    x_to = p.ribbon_x[inner].max()
+    assert np.all((caps[:, 0] < x_from) | (caps[:, 0] > x_to))
+    assert caps[:, 0].min() < x_from and caps[:, 0].max() > x_to
     front = p.front_profile()
     assert front.shape == (n, 2)
     assert front[0, 0] == pytest.approx(p.ribbon_x[0]) and front[-1, 0] == pytest.approx(
@@ -596,9 +604,13 @@ def test_mesh_and_exports_are_deterministic(circle_energy):
     verts, faces = p.surface_mesh(samples=9)
     n = len(p.m)
     ring = len(p.boundary)
-    assert verts.shape == (n * 9 * 2 + 2 * ring, 3)
-    assert faces.shape == (n * 8 * 2 + 2 * ring, 3)
+    # ribbons, the strip, then the flat solid ends beyond the outermost ribbons
+    assert faces[: n * 8 * 2 + 2 * ring].max() < n * 9 * 2 + 2 * ring
+    assert np.all(verts[n * 9 * 2 + 2 * ring :, 2] == 0.0)
+    assert faces.shape[0] > n * 8 * 2 + 2 * ring
     assert faces.max() < len(verts)
+    again = p.surface_mesh(samples=9)
+    assert np.array_equal(again[0], verts) and np.array_equal(again[1], faces)
     assert verts[:, 2].max() == pytest.approx(p.apex_height.max(), rel=1e-2)
     ply = ply_string(verts, faces)
     assert ply.startswith("ply\nformat ascii 1.0\n")

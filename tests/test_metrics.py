@@ -19,6 +19,7 @@ from kirigami_cli.design import metrics as metrics_module
 from kirigami_cli.design.metrics import (
     ShapeError,
     cross_section_deviation,
+    end_floor,
     shape_error,
     target_surface,
     target_surface_mesh,
@@ -249,3 +250,22 @@ def test_target_surface_skips_stations_of_zero_width():
     wide = xs[np.interp(xs, x, upper[:, 1]) > 0]
     np.testing.assert_array_equal(np.unique(pts[:, 0]), wide)
     assert len(pts) == 5 * wide.size
+
+
+def test_the_end_floor_of_a_cylinder_is_its_flat_ends_distance_to_the_arch():
+    from kirigami_cli.geometry.sampling import sample_triangles
+
+    r = 6.0
+    upper = np.column_stack([np.linspace(0.0, 40.0, 81), np.full(81, r)])
+    verts, faces = target_surface_mesh(upper, upper, M_ROUND, stations=80, per_ribbon=41)
+    points = sample_triangles(verts, faces, 0.25)
+    floor, at = end_floor(points, (0.0, 40.0), (3.0, 2.0))
+    # independently: a flat point (y, 0) beside the cross-section arch, in its plane
+    arch = metrics_module._section(0.0, r, M_ROUND, np.linspace(-0.5, 0.5, 4001))[:, 1:]
+    ys = np.linspace(-r, r, 2001)
+    gap = np.min(np.hypot(ys[:, None] - arch[None, :, 0], arch[None, :, 1]), axis=1)
+    assert floor == pytest.approx(gap.max(), abs=0.15)
+    assert at[2] == 0.0 and (at[0] < 3.0 or at[0] > 38.0)
+    # the target's own points in the strips are nearer the rest than that
+    assert floor > 3.0
+    assert end_floor(points, (0.0, 40.0), (0.0, 0.0))[0] == 0.0

@@ -179,7 +179,7 @@ def test_a_target_is_compared_at_its_design_strain_only():
     at_design = run_prediction(VASE, None, **FAST)
     src = at_design.source
     assert [p.strain for p in at_design.predictions] == [src.design_strain]
-    expected = compare(src.target, at_design.last).as_dict()
+    expected = compare(src.target, at_design.last, src.precursor.cap_lengths).as_dict()
     assert at_design.check.as_dict() == expected
     assert at_design.report()["shape_error_vs_target"] == expected
     assert at_design.report()["design_strain"] == src.design_strain

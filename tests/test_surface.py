@@ -210,3 +210,31 @@ def test_gaussian_curvature_interpolates_the_ribbon_curvature_at_the_centre():
     flat_middle = kappa.copy()
     flat_middle[1:3] = 0.0  # the two ribbons either side of the centre are still flat
     assert surface.centre_gaussian_curvature(x, apex, normal, flat_middle, 0.0) == 0.0
+
+
+def test_end_caps_fill_the_inside_of_the_strip_beyond_the_ribbons():
+    from shapely import Polygon, box
+
+    theta = np.linspace(0.0, 2.0 * np.pi, 200, endpoint=False)
+    ring = np.column_stack([20.0 * np.cos(theta), 8.0 * np.sin(theta)])  # an ellipse
+    verts, faces = surface.end_caps(ring, 1.5, -15.0, 12.0)
+    assert np.all(verts[:, 2] == 0.0)
+    tri = verts[faces][:, :, :2]
+    e1, e2 = tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0]
+    area = 0.5 * (e1[:, 0] * e2[:, 1] - e1[:, 1] * e2[:, 0])
+    assert np.all(area > 0.0)  # counter-clockwise from +Z
+    inner = Polygon(ring).buffer(-0.75, join_style="mitre")
+    expected = (
+        inner.intersection(box(-30, -30, -15.0, 30)).area
+        + inner.intersection(box(12.0, -30, 30, 30)).area
+    )
+    assert area.sum() == pytest.approx(expected, rel=1e-9)
+    assert verts[:, 0].max() <= 20.0 - 0.75 + 1e-9
+    assert np.all((verts[:, 0] <= -15.0 + 1e-9) | (verts[:, 0] >= 12.0 - 1e-9))
+
+
+def test_end_caps_are_empty_where_the_ribbons_reach_the_strip():
+    theta = np.linspace(0.0, 2.0 * np.pi, 100, endpoint=False)
+    ring = np.column_stack([20.0 * np.cos(theta), 8.0 * np.sin(theta)])
+    verts, faces = surface.end_caps(ring, 1.5, -25.0, 25.0)
+    assert verts.shape == (0, 3) and faces.shape == (0, 3)

@@ -134,7 +134,7 @@ def test_verify_is_predict_then_compare(vase):
     eps = design.mapping.eps_re
     check = verify(target, design.precursor, eps, model="kinematic", boundary_samples=32, **SHEET)
     pred = forward.predict(design.precursor, eps, model="kinematic", boundary_samples=32, **SHEET)
-    assert check.as_dict() == compare(target, pred).as_dict()
+    assert check.as_dict() == compare(target, pred, design.precursor.cap_lengths).as_dict()
 
 
 def test_an_unreachable_strain_is_a_design_error(vase):

@@ -295,6 +295,7 @@ class DesignRun:
         if check is not None:
             e = check.error
             lines.append(f"  verified ({check.model} model at eps_re): {e.summary()}")
+            lines.append(f"    {check.end_floor_note()}")
         else:
             lines.append("  not verified (--no-verify)")
         lines += [f"  {note}" for note in d.notes]

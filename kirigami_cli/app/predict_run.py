@@ -418,7 +418,11 @@ def run_prediction(
         seq = buckling_sequence(src.precursor, max(max(strains), 1e-3), **kwargs)
     # A target describes the sheet at its design strain only: compare there.
     at_design = src.design_strain is not None and preds[-1].strain == src.design_strain
-    check = compare(src.target, preds[-1]) if src.target is not None and at_design else None
+    check = (
+        compare(src.target, preds[-1], src.precursor.cap_lengths)
+        if src.target is not None and at_design
+        else None
+    )
     contacts = tuple(sheet_contacts(preds[-1], src.precursor, src.thickness))
     return PredictionRun(
         src, chosen, tuple(preds), seq, check, auto=model == "auto", contacts=contacts

@@ -20,8 +20,9 @@ class ShapeError:
     """Deviation of a prediction from its target.
 
     The headline (:attr:`score`) is the surface distance: the symmetric
-    Hausdorff distance between the predicted sheet (ribbons and boundary band)
-    and the target surface, the largest gap seen from either side. Its parts say
+    Hausdorff distance between the predicted sheet (ribbons, boundary band and the
+    solid ends beyond the outermost slits) and the target surface, the largest gap
+    seen from either side. Its parts say
     where it comes from: the front view (backbone), the top view (outline) and
     the cross-sections (each ribbon against the target's section at its x).
 
@@ -209,6 +210,57 @@ def _polyline_distance(points: np.ndarray, line: np.ndarray) -> float:
     return float(np.sqrt(worst))
 
 
+def _directed_hausdorff(a: np.ndarray, b: np.ndarray) -> tuple[float, int]:
+    """Largest distance from a point of ``a`` (p, 3) to the set ``b`` (q, 3), mm, and
+    the index in ``a`` where it is reached."""
+    from scipy.spatial.distance import directed_hausdorff  # here: a slow import
+
+    # scipy's early-break search: exact, and far faster than nearest-neighbour
+    # queries of every point (a KD-tree slows down for points far from the other set)
+    dist, index, _ = directed_hausdorff(a, b, seed=0)
+    return float(dist), int(index)
+
+
+def end_floor(
+    target_points: np.ndarray, x_ends: tuple[float, float], cap_lengths: tuple[float, float]
+) -> tuple[float, tuple[float, float, float]]:
+    """The surface distance a sheet keeps from its solid ends alone.
+
+    Beyond its outermost slits a sheet is solid and, gripped, lies flat in the grip
+    plane (as the planar models hold it). Were every other part of the sheet on
+    the target, the surface distance would be that between the target and the
+    target with its end strips (``cap_lengths`` from each end along X) laid flat
+    at z = 0. That is this number: an estimate of what the ends cost, not a
+    bound (ribbons leaning over an end strip can come nearer its target points).
+
+    Parameters
+    ----------
+    target_points : ndarray, shape (p, 3)
+        Sampled target surface (mm).
+    x_ends : tuple of float
+        The target's grip-to-grip x-range (mm).
+    cap_lengths : tuple of float
+        Length along X of the solid end at the low-X and the high-X end (mm).
+
+    Returns
+    -------
+    floor : float
+        mm (0 where the slits reach the ends).
+    at : tuple of float
+        Where it is reached (the target point, or the flat end's point), mm.
+    """
+    t = np.asarray(target_points, dtype=float)
+    strip = (t[:, 0] < x_ends[0] + cap_lengths[0]) | (t[:, 0] > x_ends[1] - cap_lengths[1])
+    if not np.any(strip):
+        return 0.0, (float("nan"),) * 3
+    flat = t.copy()
+    flat[strip, 2] = 0.0
+    d_target, i_target = _directed_hausdorff(t[strip], flat)
+    d_flat, i_flat = _directed_hausdorff(flat[strip], t)
+    at = t[strip][i_target] if d_target >= d_flat else flat[strip][i_flat]
+    return max(d_target, d_flat), (float(at[0]), float(at[1]), float(at[2]))
+
+
 def _like_the_targets_ends(pred_upper: np.ndarray, target_upper: np.ndarray) -> np.ndarray:
     """The predicted half outline (x increasing) without its point on the axis at an
     end where the target's half ends off it (a straight grip edge): the outline is
@@ -258,15 +310,11 @@ def shape_error(
     dy = np.abs(np.interp(target_upper[inside, 0], px, py) - target_upper[inside, 1])
     if dy.size == 0:
         dy = np.array([np.inf])
-    from scipy.spatial.distance import directed_hausdorff  # here: a slow import
-
     p = np.array(pred_points, dtype=float)
     p[:, 2] = np.abs(p[:, 2])
     t = np.asarray(target_points, dtype=float)
-    # scipy's early-break search: exact, and far faster than nearest-neighbour
-    # queries of every point (a KD-tree slows down for points far from the other set)
-    d_pt, i_p, _ = directed_hausdorff(p, t, seed=0)
-    d_tp, i_t, _ = directed_hausdorff(t, p, seed=0)
+    d_pt, i_p = _directed_hausdorff(p, t)
+    d_tp, i_t = _directed_hausdorff(t, p)
     at = p[i_p] if d_pt >= d_tp else t[i_t]
     return ShapeError(
         surface_max=float(max(d_pt, d_tp)),

@@ -18,6 +18,7 @@ from kirigami_cli.defaults import BOUNDARY_SAMPLES
 from kirigami_cli.design.metrics import (
     ShapeError,
     cross_section_deviation,
+    end_floor,
     shape_error,
     target_surface_mesh,
 )
@@ -76,11 +77,28 @@ class Verification:
     target: TargetShape = field(repr=False)
     prediction: forward.Prediction | ShellPrediction = field(repr=False)
     shift_x: float
+    cap_lengths: tuple[float, float] = (0.0, 0.0)
 
     @cached_property
     def error(self) -> ShapeError:
         """The prediction against the target, grips aligned (:func:`compare`)."""
         return _shape_error(self.target, self.prediction, self.shift_x)
+
+    @cached_property
+    def end_floor(self) -> float:
+        """What the sheet's solid ends alone keep it from the target (mm): the
+        surface distance were all else on the target (:func:`metrics.end_floor`)."""
+        ends = (float(self.target.upper[0, 0]), float(self.target.upper[-1, 0]))
+        return end_floor(self.target.surface_samples, ends, self.cap_lengths)[0]
+
+    def end_floor_note(self) -> str:
+        """One line: the end floor beside the headline."""
+        length = self.target.length
+        return (
+            f"its solid ends alone (flat beyond the outermost slits, {self.cap_lengths[0]:.3g} "
+            f"and {self.cap_lengths[1]:.3g} mm long) keep it {self.end_floor:.3g} mm "
+            f"({100.0 * self.end_floor / length:.2f} %) from the target"
+        )
 
     def predicted_apex(self) -> np.ndarray:
         """Predicted (x, z) of each ribbon apex in the target frame, shape (r, 2) (mm)."""
@@ -97,6 +115,9 @@ class Verification:
     def as_dict(self) -> dict:
         out = {"model": self.model, "strain": self.strain}
         out.update(self.error.as_dict())
+        out["end_floor_mm"] = self.end_floor
+        out["end_floor_percent"] = 100.0 * self.end_floor / self.target.length
+        out["cap_lengths_mm"] = [float(c) for c in self.cap_lengths]
         # from the predicted per-ribbon m, not the mapping's shared one
         out["peak_bending_strain"] = float(self.prediction.peak_bending_strain)
         out["buckled_ribbons"] = int(np.count_nonzero(self.prediction.buckled))
@@ -138,7 +159,7 @@ def verify(
         sheet = ShellModel(
             precursor, youngs_modulus=youngs_modulus, poisson=poisson, thickness=thickness
         )
-        return compare(target, shell_prediction(sheet, sheet.solve(strain)))
+        return compare(target, shell_prediction(sheet, sheet.solve(strain)), precursor.cap_lengths)
     pred = forward.predict(
         precursor,
         strain,
@@ -149,14 +170,19 @@ def verify(
         boundary_samples=boundary_samples,
         start=start,
     )
-    return compare(target, pred)
+    return compare(target, pred, precursor.cap_lengths)
 
 
-def compare(target: TargetShape, pred: forward.Prediction | ShellPrediction) -> Verification:
-    """Deviation of a prediction from the target, grips aligned at the same mid-point."""
+def compare(
+    target: TargetShape,
+    pred: forward.Prediction | ShellPrediction,
+    cap_lengths: tuple[float, float] = (0.0, 0.0),
+) -> Verification:
+    """Deviation of a prediction from the target, grips aligned at the same mid-point;
+    ``cap_lengths`` are the precursor's solid ends (for the end floor)."""
     x_pred = pred.boundary[:, 0]
     shift = 0.5 * (target.upper[0, 0] + target.upper[-1, 0]) - 0.5 * (x_pred.min() + x_pred.max())
-    return Verification(pred.model, float(pred.strain), target, pred, float(shift))
+    return Verification(pred.model, float(pred.strain), target, pred, float(shift), cap_lengths)
 
 
 def _shape_error(
@@ -166,7 +192,7 @@ def _shape_error(
     apex[:, 0] += shift
     pred_upper = outer_upper(pred)
     pred_upper[:, 0] += shift
-    # the whole sheet (ribbons and band) against the whole target surface
+    # the whole sheet (ribbons, band and solid ends) against the whole target surface
     verts, faces = pred.surface_mesh(samples=33, include_boundary=True)
     verts = verts + np.array([shift, 0.0, 0.0])
     curves = pred.ribbon_curves(33) + np.array([shift, 0.0, 0.0])

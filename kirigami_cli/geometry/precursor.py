@@ -132,6 +132,17 @@ class Precursor:
         return x1 - x0, y1 - y0
 
     @property
+    def cap_lengths(self) -> tuple[float, float]:
+        """Length along X of the solid ends beyond the outermost slits' cuts, at the
+        low-X end and the high-X end (mm); (0, 0) without slits."""
+        if not self.slits:
+            return 0.0, 0.0
+        x_min, _, x_max, _ = self.bounds
+        xs = [s.x for s in self.slits]
+        half_cut = 0.5 * self.cut_width
+        return min(xs) - half_cut - x_min, x_max - max(xs) - half_cut
+
+    @property
     def ribbons(self) -> tuple[Ribbon, ...]:
         """The discrete ribbons between consecutive slits (of one unit, unit by
         unit, where units are stacked), attached where their centre line meets

@@ -270,6 +270,9 @@ class Prediction:
     state : ndarray
         Solver state (boundary segment angles, then the left end edge's chord if
         any); pass the Prediction as ``start`` to continue.
+    cap_lengths : tuple of float
+        Length along X of the solid ends beyond the outermost slits, low-X end
+        first, in the precursor (mm): flat material the mesh includes.
     """
 
     strain: float
@@ -299,6 +302,7 @@ class Prediction:
     end_edge: np.ndarray = field(repr=False)
     end_edge_segments: tuple[int, ...] = field(repr=False)
     state: np.ndarray = field(repr=False)
+    cap_lengths: tuple[float, float] = (0.0, 0.0)
 
     @property
     def energy(self) -> float:
@@ -316,7 +320,7 @@ class Prediction:
     def surface_mesh(
         self, samples: int = 33, include_boundary: bool = True
     ) -> tuple[np.ndarray, np.ndarray]:
-        """Triangle mesh of the ribbons (and the flat boundary ribbon).
+        """Triangle mesh of the ribbons (and the flat boundary ribbon and solid ends).
 
         Parameters
         ----------
@@ -324,7 +328,8 @@ class Prediction:
             Points along each ribbon (>= 2).
         include_boundary : bool
             Add the boundary ribbon as a flat strip of width ``w_b`` at z = 0 (not
-            across end edges, which are ribbons in the mesh).
+            across end edges, which are ribbons in the mesh), and the solid ends
+            inside it beyond the outermost ribbons, flat too.
 
         Returns
         -------
@@ -342,6 +347,26 @@ class Prediction:
             )
             faces = np.vstack([faces, bf + verts.shape[0]])
             verts = np.vstack([verts, bv])
+            # the solid ends beyond the outermost ribbons, flat in the grip plane
+            # like the strip that holds them: real material, measured as such
+            inside = np.flatnonzero(~self.end_edge)
+            if inside.size:
+                first, last = inside[0], inside[-1]
+                # a solid end is rigid: as long as in the precursor, from its grip,
+                # and never over the outermost ribbon
+                x_lo = self.boundary[:, 0].min() - 0.5 * self.boundary_width
+                x_hi = self.boundary[:, 0].max() + 0.5 * self.boundary_width
+                x_from = min(
+                    curves[first, [0, -1], 0].min() - 0.5 * self.width[first],
+                    x_lo + self.cap_lengths[0],
+                )
+                x_to = max(
+                    curves[last, [0, -1], 0].max() + 0.5 * self.width[last],
+                    x_hi - self.cap_lengths[1],
+                )
+                cv, cf = surface.end_caps(self.boundary, self.boundary_width, x_from, x_to)
+                faces = np.vstack([faces, cf + verts.shape[0]])
+                verts = np.vstack([verts, cv])
         return verts, faces
 
     def ribbon_mesh(self, samples: int = 33) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -421,6 +446,7 @@ class ForwardModel:
             equilibrium.EnergySolver(self.ref, self.bb, self.bd) if model == "energy" else None
         )
         self.k_flat = boundary_state.centre_curvature(self.ref.upper.points, self.ref)
+        self.cap_lengths = precursor.cap_lengths
 
     # -- configurations -------------------------------------------------------
 
@@ -494,6 +520,7 @@ class ForwardModel:
             end_edge=ref.end_edge.copy(),
             end_edge_segments=chords,
             state=cfg.state,
+            cap_lengths=self.cap_lengths,
         )
 
 

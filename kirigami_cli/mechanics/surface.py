@@ -266,6 +266,55 @@ def boundary_strip(
     return vertices, faces
 
 
+def end_caps(
+    ring: np.ndarray, width: float, x_from: float, x_to: float
+) -> tuple[np.ndarray, np.ndarray]:
+    """Flat triangulated solid ends: the sheet inside the boundary strip beyond the
+    outermost ribbons, where no slit is cut.
+
+    Parameters
+    ----------
+    ring : ndarray, shape (k, 2)
+        The boundary's closed centre line, first point not repeated (mm).
+    width : float
+        Boundary strip width (mm); the caps start at its inner edge.
+    x_from, x_to : float
+        X of the outermost ribbons' outer edges (mm): the caps are the parts at
+        ``x < x_from`` and ``x > x_to``.
+
+    Returns
+    -------
+    vertices : ndarray, shape (v, 3)
+        At z = 0 (mm).
+    faces : ndarray of int, shape (f, 3)
+        Counter-clockwise seen from +Z; empty where the ribbons reach the strip.
+    """
+    from shapely import Polygon, box, constrained_delaunay_triangles
+
+    inner = Polygon(ring).buffer(-0.5 * width, join_style="mitre", mitre_limit=10.0)
+    lo, _, hi, _ = inner.bounds if not inner.is_empty else (0.0, 0.0, 0.0, 0.0)
+    pieces = []
+    for a, b in ((lo - 1.0, x_from), (x_to, hi + 1.0)):
+        if b > a:
+            pieces.append(inner.intersection(box(a, -1e9, b, 1e9)))
+    tris = []
+    for piece in pieces:
+        for part in getattr(piece, "geoms", [piece]):
+            if part.geom_type != "Polygon" or part.area <= 0.0:
+                continue
+            for tri in constrained_delaunay_triangles(part).geoms:
+                xy = np.asarray(tri.exterior.coords)[:3]
+                area2 = (xy[1, 0] - xy[0, 0]) * (xy[2, 1] - xy[0, 1]) - (xy[2, 0] - xy[0, 0]) * (
+                    xy[1, 1] - xy[0, 1]
+                )
+                tris.append(xy if area2 > 0.0 else xy[::-1])
+    if not tris:
+        return np.zeros((0, 3)), np.zeros((0, 3), dtype=int)
+    xy = np.concatenate(tris)
+    vertices = np.column_stack([xy, np.zeros(len(xy))])
+    return vertices, np.arange(len(xy)).reshape(-1, 3)
+
+
 def ribbon_strips(
     curves: np.ndarray, chord_dir, deflection, widths
 ) -> tuple[np.ndarray, np.ndarray]:
