@@ -347,26 +347,15 @@ class Prediction:
             )
             faces = np.vstack([faces, bf + verts.shape[0]])
             verts = np.vstack([verts, bv])
-            # the solid ends beyond the outermost ribbons, flat in the grip plane
-            # like the strip that holds them: real material, measured as such
-            inside = np.flatnonzero(~self.end_edge)
-            if inside.size:
-                first, last = inside[0], inside[-1]
-                # a solid end is rigid: as long as in the precursor, from its grip,
-                # and never over the outermost ribbon
-                x_lo = self.boundary[:, 0].min() - 0.5 * self.boundary_width
-                x_hi = self.boundary[:, 0].max() + 0.5 * self.boundary_width
-                x_from = min(
-                    curves[first, [0, -1], 0].min() - 0.5 * self.width[first],
-                    x_lo + self.cap_lengths[0],
-                )
-                x_to = max(
-                    curves[last, [0, -1], 0].max() + 0.5 * self.width[last],
-                    x_hi - self.cap_lengths[1],
-                )
-                cv, cf = surface.end_caps(self.boundary, self.boundary_width, x_from, x_to)
-                faces = np.vstack([faces, cf + verts.shape[0]])
-                verts = np.vstack([verts, cv])
+            cv, cf = surface.solid_ends(
+                self.boundary,
+                self.boundary_width,
+                curves[~self.end_edge],
+                self.width[~self.end_edge],
+                self.cap_lengths,
+            )
+            faces = np.vstack([faces, cf + verts.shape[0]])
+            verts = np.vstack([verts, cv])
         return verts, faces
 
     def ribbon_mesh(self, samples: int = 33) -> tuple[np.ndarray, np.ndarray, np.ndarray]:

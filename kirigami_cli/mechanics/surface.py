@@ -315,6 +315,26 @@ def end_caps(
     return vertices, np.arange(len(xy)).reshape(-1, 3)
 
 
+def solid_ends(
+    ring: np.ndarray,
+    width: float,
+    curves: np.ndarray,
+    widths: np.ndarray,
+    cap_lengths: tuple[float, float],
+) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`end_caps` of a predicted sheet: the solid ends beyond its outermost
+    discrete ribbons (``curves`` (n, k, 3), ``widths`` (n,), end edges left out),
+    each as long along X as in the precursor (``cap_lengths``, mm) from its grip,
+    since solid sheet is rigid, and never over the outermost ribbon."""
+    if curves.shape[0] == 0:
+        return np.zeros((0, 3)), np.zeros((0, 3), dtype=int)
+    x_lo = ring[:, 0].min() - 0.5 * width
+    x_hi = ring[:, 0].max() + 0.5 * width
+    x_from = min(curves[0, [0, -1], 0].min() - 0.5 * widths[0], x_lo + cap_lengths[0])
+    x_to = max(curves[-1, [0, -1], 0].max() + 0.5 * widths[-1], x_hi - cap_lengths[1])
+    return end_caps(ring, width, x_from, x_to)
+
+
 def ribbon_strips(
     curves: np.ndarray, chord_dir, deflection, widths
 ) -> tuple[np.ndarray, np.ndarray]:
