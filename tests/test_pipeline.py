@@ -22,7 +22,7 @@ from kirigami_cli.design.pipeline import (
     make_precursor_design,
     ribbon_width_for_count,
 )
-from kirigami_cli.errors import DesignError, InputError
+from kirigami_cli.errors import DesignError, InputError, MethodRefused
 from kirigami_cli.geometry.precursor import build_precursor
 from kirigami_cli.io.documents import load_document
 from kirigami_cli.io.target_file import load_target
@@ -161,6 +161,56 @@ def test_auto_refuses_when_even_the_closest_method_misses_by_more_than_max_error
         DesignError, match=r"^the (affine|optimize) design does not make the target"
     ):
         make_design(load_target(DROPLET), _opts(method="auto", tolerance=0.0, max_error=1.0))
+
+
+def _refuse_contact_for(methods, monkeypatch):
+    """Make the contact check refuse the designs of ``methods``, as the 3D model
+    does when it finds their ribbons touching."""
+    real = pipeline.refuse_contact
+
+    def refuse(check, precursor, thickness, method):
+        if method in methods:
+            raise MethodRefused(f"the {method} design cannot be made: ribbons 3 and 4 touch")
+        return real(check, precursor, thickness, method)
+
+    monkeypatch.setattr(pipeline, "refuse_contact", refuse)
+
+
+def test_auto_moves_on_when_the_pick_is_refused_for_touching_ribbons(monkeypatch, small_optimize):
+    """Affine meets the tolerance, but its ribbons touch: auto records the refusal
+    and finishes the next method's design instead of refusing the target."""
+    _refuse_contact_for({"affine"}, monkeypatch)
+    design = make_design(load_target(VASE), _opts(method="auto", tolerance=50.0))
+    tried = design.report["methods_tried"]
+    assert tried[0]["method"] == "affine"
+    assert tried[0]["refused"] == "the affine design cannot be made: ribbons 3 and 4 touch"
+    assert design.mapping.method in {"local", "optimize"}
+    assert tried[-1]["method"] == design.mapping.method and "refused" not in tried[-1]
+
+
+def test_auto_falls_back_to_the_next_closest_when_the_closest_touches(
+    monkeypatch, small_optimize
+):
+    target = load_target(DROPLET)
+    closest = make_design(target, _opts(method="auto", tolerance=0.0)).mapping.method
+    _refuse_contact_for({closest}, monkeypatch)
+    design = make_design(target, _opts(method="auto", tolerance=0.0))
+    assert design.mapping.method not in {closest, "local"}  # local is refused: infeasible
+    assert design.notes[-1].startswith(
+        f"auto picked {design.mapping.method}: no method met the tolerance 0 %"
+    )
+    entry = [t for t in design.report["methods_tried"] if t["method"] == closest]
+    assert entry[0]["refused"].startswith(f"the {closest} design cannot be made")
+
+
+def test_auto_with_every_design_touching_names_the_last_refusal(monkeypatch, small_optimize):
+    _refuse_contact_for({"affine", "optimize"}, monkeypatch)
+    with pytest.raises(DesignError) as refused:
+        make_design(load_target(DROPLET), _opts(method="auto", tolerance=0.0))
+    assert str(refused.value) == (
+        "no inverse method works for this target: "
+        "the optimize design cannot be made: ribbons 3 and 4 touch"
+    )
 
 
 def test_auto_with_every_method_refused_says_why(write_target):

@@ -330,9 +330,14 @@ def _run_method(target: Target, method: str, opts: Options):
 
 
 def _auto(target: Target, opts: Options) -> Design:
-    """The cheapest method whose verified shape error meets the tolerance."""
-    tried = []
-    best = None
+    """The cheapest method whose verified shape error meets the tolerance.
+
+    A method whose finished design is refused (the 3D model finds its ribbons
+    touching) counts as tried and refused: auto moves on to the next method, or at
+    the end to the next closest one.
+    """
+    tried: list[dict] = []
+    candidates = []
     for method in ("affine", "local", "optimize"):
         progress.report(f"auto: trying {method}")
         try:
@@ -352,24 +357,41 @@ def _auto(target: Target, opts: Options) -> Design:
                 "backbone_max_percent": check.error.backbone_score,
             }
         )
-        if best is None or score < best[0]:
-            best = (score, mapping, precursor, check, notes)
         if score <= opts.tolerance:
             reason = (
                 f"auto picked {method}: surface distance {score:.2f} % <= tolerance "
                 f"{opts.tolerance:g} %"
                 + ("" if method == "affine" else " (cheaper methods did not meet it)")
             )
-            return _finish(target, mapping, precursor, check, notes + [reason], tried)
-    if best is None:
-        raise DesignError("no inverse method works for this target: " + tried[-1]["refused"])
-    score, mapping, precursor, check, notes = best
-    refuse_if_missed(check, opts.max_error, mapping.method, tuple(t["method"] for t in tried))
-    reason = (
-        f"auto picked {mapping.method}: no method met the tolerance {opts.tolerance:g} %; "
-        f"this one came closest ({score:.2f} %)"
-    )
-    return _finish(target, mapping, precursor, check, notes + [reason], tried, warn=True)
+            design = _finish_or_refuse(tried, target, mapping, precursor, check, notes + [reason])
+            if design is not None:
+                return design
+            continue
+        candidates.append((score, len(candidates), mapping, precursor, check, notes))
+    for score, _, mapping, precursor, check, notes in sorted(candidates, key=lambda c: c[:2]):
+        refuse_if_missed(check, opts.max_error, mapping.method, tuple(t["method"] for t in tried))
+        reason = (
+            f"auto picked {mapping.method}: no method met the tolerance {opts.tolerance:g} %; "
+            f"this one came closest ({score:.2f} %)"
+        )
+        design = _finish_or_refuse(
+            tried, target, mapping, precursor, check, notes + [reason], warn=True
+        )
+        if design is not None:
+            return design
+    refusals = [t["refused"] for t in tried if "refused" in t]
+    raise DesignError("no inverse method works for this target: " + refusals[-1])
+
+
+def _finish_or_refuse(tried, target, mapping, precursor, check, notes, warn=False):
+    """:func:`_finish`, or None (the refusal recorded in ``tried``) when it refuses."""
+    try:
+        return _finish(target, mapping, precursor, check, notes, tried, warn)
+    except MethodRefused as exc:
+        for entry in tried:
+            if entry["method"] == mapping.method:
+                entry["refused"] = str(exc)
+        return None
 
 
 def _finish(target, mapping, precursor, check, notes, tried=None, warn=False) -> Design:

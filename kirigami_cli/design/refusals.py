@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from kirigami_cli.errors import DesignError
+from kirigami_cli.errors import DesignError, MethodRefused
 from kirigami_cli.geometry.contact import Contact, describe_contacts, sheet_contacts
 from kirigami_cli.tolerances import (
     CAP_DROP,
@@ -84,7 +84,8 @@ def refuse_contact(check, precursor, thickness: float, method: str):
         contacts, check.model, check.strain, ": check with --verify-model shell"
     )
     if check.model == "shell":
-        raise DesignError(f"the {method} design cannot be made: {line}")
+        # MethodRefused: auto moves on to another method's design
+        raise MethodRefused(f"the {method} design cannot be made: {line}")
     return contacts, line
 
 

@@ -266,7 +266,7 @@ def end_edges(
     ``1e-7 X_span`` plus a lean of ``END_EDGE_SLOPE``) whose Y-extent exceeds
     ``END_EDGE_MIN_WIDTHS * boundary_width``. It does not matter how the edge is
     drawn: one segment (``inverse.close_upper_half``), several collinear ones
-    (``forward.curved_rectangle_outline`` puts a vertex at the grip), or a chain
+    (``basic_units.curved_rectangle_outline`` puts a vertex at the grip), or a chain
     of DXF lines.
 
     Parameters
