@@ -64,7 +64,7 @@ def main() -> None:
     print(f"ratio design/bare  : {t_design / t_bare:8.2f}   (aim: <= 1.5)")
     print(f"ratio no-verify    : {t_fast / t_bare:8.2f}")
 
-    from kirigami_cli.app.design_run import run_design
+    from kirigami_cli.app.dispatch import design_file
 
     formats = ("dxf", "svg", "json")
     with tempfile.TemporaryDirectory() as out:
@@ -72,14 +72,20 @@ def main() -> None:
             times = []
             for _ in range(args.repeats):
                 t0 = time.perf_counter()
-                run = run_design(path)
+                run = design_file(path)
                 run.files(Path(out), formats)
                 times.append(time.perf_counter() - t0)
             t = statistics.median(times)
             print(
                 f"in-process {path.stem:10s}: {1e3 * t:8.1f} ms  "
-                f"= {t / t_bare:5.2f} x bare import  ({len(run.design.precursor.slits)} slits)"
+                f"= {t / t_bare:5.2f} x bare import  ({_slits(run)} slits)"
             )
+
+
+def _slits(run) -> int:
+    """The slits a run cuts: of its one sheet, or of every layer of a stack."""
+    runs = getattr(run, "layers", (run,))
+    return sum(len(r.design.precursor.slits) for r in runs)
 
 
 if __name__ == "__main__":

@@ -22,7 +22,7 @@ import time
 from pathlib import Path
 
 from kirigami_cli.design.pipeline import Options, make_design
-from kirigami_cli.design.target import PrecursorSpec
+from kirigami_cli.design.target import PrecursorSpec, StackSpec
 from kirigami_cli.errors import DesignError
 from kirigami_cli.io.documents import load_document
 
@@ -44,8 +44,8 @@ def main() -> None:
     print("|---|---|---|---|---|---|---|")
     for path in paths:
         target = load_document(path)
-        if isinstance(target, PrecursorSpec):
-            continue  # a sheet laid out as it is (the wave): no inverse method to compare
+        if isinstance(target, PrecursorSpec | StackSpec):
+            continue  # sheets laid out as they are (the wave, the flower): no inverse method
         base = None
         for method in ("affine", "local", "optimize", "auto"):
             times = []

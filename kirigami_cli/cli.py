@@ -284,7 +284,8 @@ def design(target, output_dir, formats, preview, no_verify, quiet, **options):
     file with a [precursor] table gives a flat sheet directly and is laid out
     and exported as it is.
     """
-    from kirigami_cli.app.design_run import design_options, run_design
+    from kirigami_cli.app.design_run import design_options
+    from kirigami_cli.app.dispatch import design_file
     from kirigami_cli.io.export import write_outputs
 
     chosen = _choose(formats, defaults.DESIGN_FORMATS) + (("png",) if preview else ())
@@ -299,7 +300,7 @@ def design(target, output_dir, formats, preview, no_verify, quiet, **options):
     if no_verify and options["method"] in ("optimize", "auto"):
         raise InputError(f"--method {options['method']} needs the forward model; drop --no-verify")
     with progress_lines(quiet):
-        run = run_design(target, run_options, sheet_overrides=sheet)
+        run = design_file(target, run_options, sheet_overrides=sheet)
     files = run.files(output_dir, chosen)
     write_outputs(files)
     _print_run(run, files, quiet)
@@ -455,7 +456,7 @@ def predict(
     [precursor] table, e.g. designs/fig1/), a design report (.json, read with the
     DXF beside it) or any DXF of a parallel-cut sheet.
     """
-    from kirigami_cli.app.predict_run import run_prediction
+    from kirigami_cli.app.dispatch import predict_file
     from kirigami_cli.io.export import write_outputs
 
     chosen = _choose(formats, defaults.PREDICT_FORMATS)
@@ -479,7 +480,7 @@ def predict(
     check_number(tolerance, "--tolerance", lo=0.0, hi=100.0)
     strains = _strains(strain_text) if strain_text is not None else None
     with _as_options("strain", "material", "buckling", units="--dxf-units"), progress_lines(quiet):
-        run = run_prediction(
+        run = predict_file(
             source,
             strains,
             model=model,

@@ -188,9 +188,7 @@ def test_auto_moves_on_when_the_pick_is_refused_for_touching_ribbons(monkeypatch
     assert tried[-1]["method"] == design.mapping.method and "refused" not in tried[-1]
 
 
-def test_auto_falls_back_to_the_next_closest_when_the_closest_touches(
-    monkeypatch, small_optimize
-):
+def test_auto_falls_back_to_the_next_closest_when_the_closest_touches(monkeypatch, small_optimize):
     target = load_target(DROPLET)
     closest = make_design(target, _opts(method="auto", tolerance=0.0)).mapping.method
     _refuse_contact_for({closest}, monkeypatch)

@@ -31,7 +31,7 @@ from kirigami_cli.defaults import (
 from kirigami_cli.design.fabrication import FabricationOptions, check_layout, fabrication_options
 from kirigami_cli.design.grips import GripDistances, grip_distances
 from kirigami_cli.design.pipeline import Design, Options, make_design, make_precursor_design
-from kirigami_cli.design.target import PrecursorSpec, Target
+from kirigami_cli.design.target import PrecursorSpec, StackSpec, Target
 from kirigami_cli.geometry.layout import CutLayout, layout_from_precursor
 from kirigami_cli.limits import (
     MAX_BOUNDARY_SAMPLES,
@@ -216,25 +216,16 @@ class DesignRun:
         InputError
             For a format not in :data:`~kirigami_cli.defaults.DESIGN_FORMATS`.
         """
-        from kirigami_cli.io.export import (
-            checksums,
-            dxf_string,
-            preview_png,
-            report_json,
-            svg_string,
-        )
+        from kirigami_cli.io.export import checksums, report_json
 
         chosen = tuple(dict.fromkeys(formats))
-        for fmt in chosen:
-            check_choice(fmt, "formats", DESIGN_FORMATS)
-        renderers: dict[str, Callable[[], str | bytes]] = {
-            "dxf": lambda: dxf_string(self.layout),
-            "svg": lambda: svg_string(self.layout, stroke_width=self.options.stroke_width),
-            "png": lambda: preview_png(self.layout, title=self.title()),
-        }
-        out: dict[Path, str | bytes] = {
-            directory / f"{self.name}.{fmt}": renderers[fmt]() for fmt in chosen if fmt != "json"
-        }
+        out = cut_files(
+            self.layout,
+            directory / self.name,
+            chosen,
+            stroke_width=self.options.stroke_width,
+            title=self.title(),
+        )
         if "json" in chosen:
             # The report comes last and lists its siblings: a mixed set is detectable.
             report = dict(self.report(), outputs=checksums(out))
@@ -304,6 +295,32 @@ class DesignRun:
         return "\n".join(lines)
 
 
+def cut_files(
+    layout: CutLayout, stem: Path, formats, *, stroke_width: float, title: str
+) -> dict[Path, str | bytes]:
+    """A laser job rendered as STEM.{dxf,svg,png}, in the order of ``formats`` (a
+    ``json`` among them is left to the caller's report).
+
+    Raises
+    ------
+    InputError
+        For a format not in :data:`~kirigami_cli.defaults.DESIGN_FORMATS`.
+    """
+    from kirigami_cli.io.export import dxf_string, preview_png, svg_string
+
+    chosen = tuple(dict.fromkeys(formats))
+    for fmt in chosen:
+        check_choice(fmt, "formats", DESIGN_FORMATS)
+    renderers: dict[str, Callable[[], str | bytes]] = {
+        "dxf": lambda: dxf_string(layout),
+        "svg": lambda: svg_string(layout, stroke_width=stroke_width),
+        "png": lambda: preview_png(layout, title=title),
+    }
+    return {
+        stem.with_name(f"{stem.name}.{fmt}"): renderers[fmt]() for fmt in chosen if fmt != "json"
+    }
+
+
 def run_design(
     path: str | Path,
     options: DesignOptions | None = None,
@@ -333,6 +350,8 @@ def run_design(
 
     opts = options or DesignOptions()
     doc = load_document(path, sheet_overrides)
+    if isinstance(doc, StackSpec):
+        raise ValueError("a file of stacked layers is designed by app.stack_run.design_stack")
     if isinstance(doc, PrecursorSpec):
         design = make_precursor_design(doc)
     else:
@@ -347,6 +366,18 @@ def run_design(
                 verify_model=opts.verify_model,
             ),
         )
+    return lay_out_design(design, opts)
+
+
+def lay_out_design(design: Design, options: DesignOptions | None = None) -> DesignRun:
+    """Lay a finished design out for the laser and check it for fabrication.
+
+    Raises
+    ------
+    DesignError
+        If the layout would not cut out one sound sheet.
+    """
+    opts = options or DesignOptions()
     fab = opts.fabrication
     layout = layout_from_precursor(
         design.precursor,

@@ -371,6 +371,32 @@ def run_prediction(
             what = "a DXF" if str(path).lower().endswith(".dxf") else "a [precursor] sheet"
             raise InputError(f"{what} has no design strain: give one", field="strain")
         strains = [src.design_strain]
+    return predict_source(
+        src,
+        strains,
+        model=model,
+        boundary_samples=boundary_samples,
+        buckling=buckling,
+        refinement=refinement,
+        grip=grip,
+        grip_size=grip_size,
+        tolerance=tolerance,
+    )
+
+
+def predict_source(
+    src: Source,
+    strains: list[float],
+    *,
+    model: str = MODEL,
+    boundary_samples: int = BOUNDARY_SAMPLES,
+    buckling: bool = False,
+    refinement: int = MESH_REFINEMENT,
+    grip: str = GRIP,
+    grip_size: float | None = None,
+    tolerance: float = TOLERANCE,
+) -> PredictionRun:
+    """Predict a loaded source at ``strains``; the arguments as :func:`run_prediction`'s."""
     chosen = model
     planar = src.all_up and not src.precursor.stacked
     if model == "auto":

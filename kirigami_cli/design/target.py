@@ -108,3 +108,42 @@ class PrecursorSpec:
     sheet: Sheet
     units: tuple[UnitSpec, ...] = ()
     arrange: str = "row"
+
+
+@dataclass(frozen=True)
+class LayerSpec:
+    """One layer of a stack: a flat sheet, the strain it is set at, where it turns.
+
+    Attributes
+    ----------
+    precursor : PrecursorSpec
+        The layer's sheet (its own outline and slits; one laser file).
+    strain : float
+        Grip-to-grip strain the layer is stretched to and set at before stacking.
+    turn : float
+        Angle (degrees, counter-clockwise seen from above) the layer is turned by
+        about the stack's axis, through its left grip.
+    """
+
+    precursor: PrecursorSpec
+    strain: float
+    turn: float
+
+
+@dataclass(frozen=True)
+class StackSpec:
+    """Layers cut separately, each stretched and set, then stacked on one axis (the
+    paper's flower): bottom layer first.
+
+    Attributes
+    ----------
+    name, description : str
+    layers : tuple of LayerSpec
+    sheet : Sheet
+        The sheet every layer is cut from.
+    """
+
+    name: str
+    description: str
+    layers: tuple[LayerSpec, ...]
+    sheet: Sheet

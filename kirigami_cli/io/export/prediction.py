@@ -170,3 +170,79 @@ def _runs(points: np.ndarray, units: np.ndarray | None) -> list[np.ndarray]:
     if units is None or len(units) != len(points):
         return [points]
     return np.split(points, np.flatnonzero(np.diff(units) != 0) + 1)
+
+
+def stack_png(
+    meshes: list[tuple[np.ndarray, np.ndarray]],
+    *,
+    labels: list[str],
+    title: str,
+    dpi: int = 120,
+) -> bytes:
+    """PNG of stacked layers: a 3D view and the view from above.
+
+    Parameters
+    ----------
+    meshes : list of (vertices (n, 3), triangles (m, 3))
+        Each layer's surface in the stack's frame (mm), bottom layer first.
+    labels : list of str
+        One legend entry per layer.
+    title : str
+    dpi : int
+        Resolution, 10..MAX_DPI.
+
+    Returns
+    -------
+    bytes
+        PNG file contents.
+    """
+    check_dpi(dpi)
+    if len(labels) != len(meshes):
+        raise ValueError("one label per layer")
+    from matplotlib.collections import PolyCollection
+    from matplotlib.ticker import MaxNLocator
+    from mpl_toolkits.mplot3d.art3d import Poly3DCollection
+
+    colours = [f"C{k % 10}" for k in range(len(meshes))]
+    every = np.vstack([v for v, _ in meshes])
+    lo, hi = every.min(axis=0), every.max(axis=0)
+    half = 0.5 * float(np.max(hi - lo))
+
+    def draw(fig):
+        ax3 = fig.add_subplot(1, 2, 1, projection="3d")
+        ax_top = fig.add_subplot(1, 2, 2)
+        for (verts, faces), colour, label in zip(meshes, colours, labels, strict=True):
+            ax3.add_collection3d(
+                Poly3DCollection(
+                    verts[faces], facecolor=colour, edgecolor="none", alpha=0.85, label=label
+                )
+            )
+            # the view from above: each layer's triangles, the lower ones first
+            ax_top.add_collection(
+                PolyCollection(
+                    verts[faces][:, :, :2], facecolor=colour, edgecolor="none", alpha=0.5
+                )
+            )
+            ax_top.plot([], [], color=colour, lw=6, alpha=0.5, label=label)
+        # true proportions, the height drawn at least a fifth of the width to be seen
+        ax3.set_xlim(lo[0], hi[0])
+        ax3.set_ylim(lo[1], hi[1])
+        ax3.set_zlim(lo[2], max(hi[2], lo[2] + 0.2 * half))
+        ax3.set_box_aspect((hi[0] - lo[0], hi[1] - lo[1], max(hi[2] - lo[2], 0.2 * half)))
+        ax3.zaxis.set_major_locator(MaxNLocator(3))
+        ax3.view_init(elev=35, azim=-60)
+        ax3.set_xlabel("x (mm)")
+        ax3.set_ylabel("y (mm)")
+        ax3.set_zlabel("z (mm)")
+        ax3.set_title("3D (mm)", fontsize=10)
+        ax_top.set_xlim(lo[0] - 1.0, hi[0] + 1.0)
+        ax_top.set_ylim(lo[1] - 1.0, hi[1] + 1.0)
+        ax_top.set_aspect("equal")
+        ax_top.set_xlabel("x (mm)")
+        ax_top.set_ylabel("y (mm)")
+        ax_top.set_title("from above", fontsize=10)
+        ax_top.legend(fontsize=7, loc="upper right")
+        ax_top.grid(alpha=0.3)
+        fig.suptitle(title)
+
+    return figure_png(draw, (11.0, 5.5), dpi)
