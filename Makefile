@@ -69,11 +69,12 @@ speed-accuracy: $(STAMP)
 	mkdir -p $(OUT)
 	$(BIN)/python bench/speed_accuracy.py $(OUT)/speed-accuracy
 
-# The README's pictures, made with its commands into out/ (about a minute and a
-# half: four are 3D predictions); copy them to docs/ on purpose: out/droplet.png
+# The README's pictures, made with its commands into out/ (six are 3D
+# predictions); copy them to docs/ on purpose: out/droplet.png
 # is docs/droplet-precursor.png, out/droplet-pred.png docs/droplet-predicted.png,
 # out/NAME-pred.png docs/NAME-shell.png for NAME = wave, face, gripper and flower,
-# and out/fig1-circle-pred.png docs/circle-shell.png.
+# out/fig1-circle-pred.png docs/circle-shell.png and out/knee-heater-knee.png
+# docs/knee-heater-knee.png (about three minutes in all).
 pictures: $(STAMP)
 	$(BIN)/kirigami design designs/droplet.toml --format png -o $(OUT) -q
 	$(BIN)/kirigami predict designs/droplet.toml --format png -o $(OUT) -q
@@ -83,6 +84,7 @@ pictures: $(STAMP)
 	$(BIN)/kirigami predict designs/gripper.toml --strain 0.3 --model shell --grip jaw \
 		--format png -o $(OUT) -q
 	$(BIN)/kirigami predict designs/flower.toml --model shell --grip jaw --format png -o $(OUT) -q
+	$(BIN)/kirigami predict designs/knee-heater.toml --model shell --format png -o $(OUT) -q
 
 # Fig. 3 of the paper: normalised K at the centre against k_bo and eps, and the
 # |dK/K_max| vs |dk_b/k_bo| slope (printed).

@@ -282,7 +282,7 @@ def design(target, output_dir, formats, preview, no_verify, quiet, **options):
     TARGET describes the 3D shape by its curves (the format: docs/target-format.md,
     also written by `kirigami examples DIR`); a
     file with a [precursor] table gives a flat sheet directly and is laid out
-    and exported as it is.
+    and exported as it is; one with [[layer]] tables, a file per layer.
     """
     from kirigami_cli.app.design_run import design_options
     from kirigami_cli.app.dispatch import design_file
@@ -453,8 +453,10 @@ def predict(
     """Predict the 3D shape SOURCE takes when stretched.
 
     SOURCE is a target (.toml, designed first), a flat sheet (.toml with a
-    [precursor] table, e.g. designs/fig1/), a design report (.json, read with the
-    DXF beside it) or any DXF of a parallel-cut sheet.
+    [precursor] table, e.g. designs/fig1/; with a [knee] table, on a bending
+    knee), stacked layers (.toml with [[layer]] tables, each at its own strain),
+    a design report (.json, read with the DXF beside it) or any DXF of a
+    parallel-cut sheet.
     """
     from kirigami_cli.app.dispatch import predict_file
     from kirigami_cli.io.export import write_outputs
@@ -479,7 +481,10 @@ def predict(
     check_optional(grip_size, "--grip-size", hi=MAX_SIZE)
     check_number(tolerance, "--tolerance", lo=0.0, hi=100.0)
     strains = _strains(strain_text) if strain_text is not None else None
-    with _as_options("strain", "material", "buckling", units="--dxf-units"), progress_lines(quiet):
+    with (
+        _as_options("strain", "material", "buckling", "model", units="--dxf-units"),
+        progress_lines(quiet),
+    ):
         run = predict_file(
             source,
             strains,

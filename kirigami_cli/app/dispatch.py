@@ -1,11 +1,13 @@
 """Which run a file gets: one sheet (a target, a ``[precursor]`` sheet, a report, a
-DXF) or stacked layers (a ``[[layer]]`` file); the command line calls these two."""
+DXF), stacked layers (a ``[[layer]]`` file) or a sheet on a knee (a ``[precursor]``
+file with a ``[knee]`` table); the command line calls these two."""
 
 from __future__ import annotations
 
 from pathlib import Path
 
 from kirigami_cli.app.design_run import DesignOptions, DesignRun, run_design
+from kirigami_cli.app.knee_run import KneeRun, predict_knee
 from kirigami_cli.app.predict_run import PredictionRun, run_prediction
 from kirigami_cli.app.stack_run import (
     StackPrediction,
@@ -14,6 +16,9 @@ from kirigami_cli.app.stack_run import (
     load_stack,
     predict_stack,
 )
+from kirigami_cli.defaults import MESH_REFINEMENT
+from kirigami_cli.design.target import StackSpec
+from kirigami_cli.errors import InputError
 
 __all__ = ["design_file", "predict_file"]
 
@@ -29,20 +34,37 @@ def design_file(
     return run_design(path, options, sheet_overrides=sheet_overrides)
 
 
-def predict_file(path: str | Path, strains, **options) -> PredictionRun | StackPrediction:
-    """:func:`~kirigami_cli.app.predict_run.run_prediction` (its keyword arguments),
-    or for stacked layers :func:`~kirigami_cli.app.stack_run.predict_stack`
-    (``material``, ``thickness`` and ``sheet_overrides`` replace the file's
-    ``[sheet]`` keys; ``dxf_units`` does not apply)."""
+def predict_file(path: str | Path, strains, **options) -> PredictionRun | StackPrediction | KneeRun:
+    """:func:`~kirigami_cli.app.predict_run.run_prediction` (its keyword arguments);
+    for stacked layers :func:`~kirigami_cli.app.stack_run.predict_stack`, for a sheet
+    on a knee :func:`~kirigami_cli.app.knee_run.predict_knee` (``material``,
+    ``thickness`` and ``sheet_overrides`` replace the file's ``[sheet]`` keys;
+    ``dxf_units`` does not apply)."""
     overrides = dict(options.get("sheet_overrides") or {})
     overrides |= {"material": options.get("material"), "thickness": options.get("thickness")}
-    stack = load_stack(path, overrides)
-    if stack is None:
+    doc = _document(path, overrides)
+    if not isinstance(doc, StackSpec) and getattr(doc, "knee", None) is None:
         return run_prediction(path, strains, **options)
     if options.get("dxf_units") is not None:
-        from kirigami_cli.errors import InputError
+        raise InputError("applies to a DXF, and this is a .toml file", field="units")
+    if isinstance(doc, StackSpec):
+        for key in ("material", "thickness", "sheet_overrides", "dxf_units"):
+            options.pop(key, None)
+        return predict_stack(doc, strains, **options)
+    return predict_knee(
+        doc,
+        strains,
+        model=options.get("model", "shell"),
+        refinement=options.get("refinement", MESH_REFINEMENT),
+        buckling=options.get("buckling", False),
+    )
 
-        raise InputError("applies to a DXF, and this is a file of stacked layers", field="units")
-    for key in ("material", "thickness", "sheet_overrides", "dxf_units"):
-        options.pop(key, None)
-    return predict_stack(stack, strains, **options)
+
+def _document(path: str | Path, overrides: dict):
+    """The TOML document at ``path`` (None for another kind of file)."""
+    path = Path(path)
+    if path.suffix.lower() != ".toml":
+        return None
+    from kirigami_cli.io.documents import load_document
+
+    return load_document(path, overrides)

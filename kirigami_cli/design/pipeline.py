@@ -470,6 +470,8 @@ def make_precursor_design(spec: PrecursorSpec) -> Design:
     if spec.units:
         report["units"] = units_report
         report["arrange"] = spec.arrange
+    if spec.knee is not None:
+        report["knee"] = spec.knee.as_dict()
     return Design(spec, None, precursor, report, ribbon_pop=pop)
 
 

@@ -108,6 +108,37 @@ class PrecursorSpec:
     sheet: Sheet
     units: tuple[UnitSpec, ...] = ()
     arrange: str = "row"
+    knee: KneeSpec | None = None
+
+
+@dataclass(frozen=True)
+class KneeSpec:
+    """A knee the sheet is bonded to at its four corners (the paper's knee heater).
+
+    Attributes
+    ----------
+    radius : float
+        The leg's radius at the knee (mm).
+    bend_radius : float
+        Radius of the leg axis's arc through the bending joint (mm).
+    angles : tuple of float
+        Flexion angles to show the sheet at, increasing (degrees).
+    bond_radius : float
+        Radius of the bonded patch round each corner (mm).
+    """
+
+    radius: float
+    bend_radius: float
+    angles: tuple[float, ...]
+    bond_radius: float
+
+    def as_dict(self) -> dict:
+        return {
+            "radius_mm": self.radius,
+            "bend_radius_mm": self.bend_radius,
+            "angles_deg": list(self.angles),
+            "bond_radius_mm": self.bond_radius,
+        }
 
 
 @dataclass(frozen=True)

@@ -9,7 +9,7 @@ from pathlib import Path
 
 import numpy as np
 
-from kirigami_cli.design.target import PrecursorSpec, UnitSpec
+from kirigami_cli.design.target import KneeSpec, PrecursorSpec, UnitSpec
 from kirigami_cli.errors import InputError
 from kirigami_cli.geometry.units import joined_outline
 from kirigami_cli.io.target_file import (
@@ -22,6 +22,7 @@ from kirigami_cli.io.target_file import (
 )
 from kirigami_cli.limits import MAX_SIZE, MAX_UNITS
 from kirigami_cli.tolerances import GEOM_TOL, JOIN_TOL
+from kirigami_cli.validation import check_number
 
 __all__ = [
     "ARRANGEMENTS",
@@ -76,10 +77,36 @@ def parse_precursor(data: dict, *, base: Path, default_name: str) -> PrecursorSp
     else:
         ring = _outline_ring(table, base, samples)
     table.finish()
+    knee_table = root.optional_table("knee")
+    knee = None if knee_table is None else _knee(knee_table, ring)
     root.finish()
     if float(np.ptp(ring[:, 0])) > MAX_SIZE:
         raise InputError(f"the sheet is longer than {MAX_SIZE:g} mm", field="precursor")
-    return PrecursorSpec(name, description, ring, sheet, units, arrange)
+    return PrecursorSpec(name, description, ring, sheet, units, arrange, knee)
+
+
+#: Largest flexion a [knee] table may ask for (degrees): a knee bends to about 150.
+MAX_KNEE_ANGLE = 150.0
+
+
+def _knee(table: _Table, ring: np.ndarray) -> KneeSpec:
+    """The ``[knee]`` table: the leg's radius and the joint's bend radius (mm), the
+    flexion angles (degrees, increasing) and the bonded patches' radius (mm)."""
+    radius = table.number("radius", hi=MAX_SIZE)
+    bend_radius = table.number("bend_radius", hi=MAX_SIZE)
+    raw = table.raw("angles")
+    if not isinstance(raw, list) or not raw:
+        raise InputError("must be a non-empty array of degrees", field="knee.angles")
+    angles = tuple(
+        float(check_number(a, f"knee.angles[{k}]", positive=False, lo=0.0, hi=MAX_KNEE_ANGLE))
+        for k, a in enumerate(raw)
+    )
+    if any(b <= a for a, b in zip(angles, angles[1:], strict=False)):
+        raise InputError("must increase", field="knee.angles")
+    width, height = np.ptp(ring, axis=0)
+    bond = table.number("bond_radius", hi=0.25 * float(min(width, height)))
+    table.finish()
+    return KneeSpec(float(radius), float(bend_radius), angles, float(bond))
 
 
 #: How units are placed: side by side along X (joined by a wide ribbon), stacked

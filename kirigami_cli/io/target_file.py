@@ -152,6 +152,14 @@ _KNOWN_KEYS = frozenset(
         "reference",
         "eps_re",
         "source",
+        "arrange",
+        "layer",
+        "strain",
+        "turn",
+        "knee",
+        "bend_radius",
+        "angles",
+        "bond_radius",
     ]
 )
 
