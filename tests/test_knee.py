@@ -118,6 +118,14 @@ def test_the_sheet_follows_the_knee_bonded_at_its_corners(small):
     assert bent.gap_p95 < flat.gap_p95
     # the bend strains the ribbons more than laying the sheet on the straight leg
     assert bent.peak_ribbons.value > flat.peak_ribbons.value
+    # the long edge, held at both ends, stretches as the skin line under it does:
+    # radius cos(psi) angle over the free run between the bonds
+    v = model.mesh.vertices
+    loop = model.mesh.outer_loop
+    run = loop[~np.isin(loop, model.bonded) & (np.abs(v[loop, 1] + 12.0) < 1e-9)]
+    closed = KNEE.radius * math.cos(12.0 / KNEE.radius) * math.radians(30.0) / np.ptp(v[run, 0])
+    assert bent.edge_strain == pytest.approx(closed, rel=0.05)
+    assert flat.edge_strain < 0.01
 
 
 # ------------------------------------------------------------------ the file

@@ -254,6 +254,12 @@ class DesignRun:
                 how = {"row": "side by side", "column": "stacked", "drawn": "as drawn"}
                 sides = ", ".join(u["pop"] for u in units)
                 lines.append(f"  {len(units)} units {how[d.report['arrange']]}, popping {sides}")
+            knee = d.report.get("knee")
+            if knee:
+                lines.append(
+                    f"  to be bonded at its corners over a knee (leg radius "
+                    f"{knee['radius_mm']:g} mm): kirigami predict --model shell bends it"
+                )
             lines.append("  (a [precursor] file: no target, so no eps_re; see kirigami predict)")
             return "\n".join(lines)
         flat, stretched = d.grip_distance

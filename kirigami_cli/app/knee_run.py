@@ -50,6 +50,16 @@ class KneeRun:
     def warnings(self) -> tuple[str, ...]:
         mat = self.spec.sheet.material
         out = []
+        worst = max(self.measures, key=lambda m: m.edge_strain)
+        level = mat.strain_level(worst.edge_strain)
+        if level is not None:
+            limit = mat.limit_strain if level == "limit" else mat.allowable_strain
+            what = "limit" if level == "limit" else "allowable"
+            out.append(
+                f"the outline between the bonded corners stretches {100 * worst.edge_strain:.3g} % "
+                f"at {worst.angle:g} degrees, past the {mat.name} {what} of {100 * limit:g} %: "
+                "with the corners held its band cannot straighten out and must stretch"
+            )
         for where in ("ribbons", "band"):
             worst = max(self.measures, key=lambda m: getattr(m, f"peak_{where}").value)
             peak = getattr(worst, f"peak_{where}")
@@ -77,7 +87,12 @@ class KneeRun:
                 "gap_max_mm": m.gap_max,
                 "area_on_skin": m.on_skin,
                 "peak_strain_ribbons": m.peak_ribbons.value,
+                "peak_strain_ribbons_at_mm": [m.peak_ribbons.x, m.peak_ribbons.y],
                 "peak_strain_band": m.peak_band.value,
+                "peak_strain_band_at_mm": [m.peak_band.x, m.peak_band.y],
+                "peak_strain_at_bonds": m.peak_bonds.value,
+                "edge_strain": m.edge_strain,
+                "energy_nmm": m.energy,
             }
             for m in self.measures
         ]
@@ -150,7 +165,8 @@ class KneeRun:
                 f"the skin by {_mm(m.gap_median)} mm (median), {_mm(m.gap_p95)} (95 %), "
                 f"{_mm(m.gap_max)} (most), {100 * m.on_skin:.0f} % of it on the skin; peak "
                 f"strain {100 * m.peak_ribbons.value:.2f} % ribbons, "
-                f"{100 * m.peak_band.value:.2f} % band"
+                f"{100 * m.peak_band.value:.2f} % band, {100 * m.peak_bonds.value:.2f} % "
+                f"beside the bonds; edges stretched {100 * m.edge_strain:.1f} %"
             )
         return "\n".join(lines)
 

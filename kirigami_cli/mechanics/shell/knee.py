@@ -309,6 +309,26 @@ class KneeModel:
         return KneeState(angle, res.u, res.iterations)
 
 
+def _edge_strain(loop: np.ndarray, bonded: np.ndarray, rest: np.ndarray, x: np.ndarray):
+    """Largest stretch of the outline's free runs, each from a bonded point to the next."""
+    held = np.isin(loop, bonded)
+    if not held.any():
+        raise ValueError("no bonded point on the outline")
+    start = int(np.flatnonzero(held)[0])
+    ring = np.roll(loop, -start)
+    marks = np.flatnonzero(np.isin(ring, bonded))
+    ring = np.append(ring, ring[0])
+    worst = 0.0
+    for a, b in zip(marks, np.append(marks[1:], len(ring) - 1), strict=True):
+        if b - a < 2:
+            continue  # two bonded points side by side: no free run between them
+        run = ring[a : b + 1]
+        flat = np.sum(np.linalg.norm(np.diff(rest[run], axis=0), axis=1))
+        now = np.sum(np.linalg.norm(np.diff(x[run], axis=0), axis=1))
+        worst = max(worst, float(now / flat - 1.0))
+    return worst
+
+
 def _corners(outline: np.ndarray) -> np.ndarray:
     """The outline's four corners: its points furthest towards each diagonal (4, 2)."""
     out = []
@@ -355,7 +375,17 @@ class KneeMeasure:
         Share of the sheet's area within ``ON_SKIN`` of the skin.
     peak_ribbons, peak_band : PeakStrain
         Largest principal strain (membrane and bending, either face) in the
-        ribbons and in the band, away from the slits' tips and the bonded patches.
+        ribbons and in the band, away from the slits' tips and the bonds' zones.
+    peak_bonds : PeakStrain
+        The same within ``GRIP_ZONE`` band widths of a bonded patch, where the rigid
+        bond's edge concentrates strain (reported apart, as a grip's zone is).
+    edge_strain : float
+        The largest stretch of the outline between two bonded patches (its length
+        now against flat, less one): how far the band along it must stretch.
+        Mesh-independent where the peaks are not (a band no wider than the slits'
+        tip zones has no triangle away from them).
+    energy : float
+        Elastic energy of the sheet, membrane and bending (N mm).
     positions : ndarray, shape (n, 3)
         The mesh's points (mm).
     gap : ndarray, shape (n,)
@@ -370,13 +400,16 @@ class KneeMeasure:
     on_skin: float
     peak_ribbons: object
     peak_band: object
+    peak_bonds: object
+    edge_strain: float
+    energy: float
     positions: np.ndarray = field(repr=False)
     gap: np.ndarray = field(repr=False)
 
 
 def measure(model: KneeModel, state: KneeState) -> KneeMeasure:
     """Measure a solved state of ``model``."""
-    from kirigami_cli.mechanics.shell.prediction import TIP_ZONE, _distance, _peak
+    from kirigami_cli.mechanics.shell.prediction import GRIP_ZONE, TIP_ZONE, _distance, _peak
 
     e, mesh, knee = model.energy, model.mesh, model.knee
     x = e.positions(state.u)
@@ -395,13 +428,14 @@ def measure(model: KneeModel, state: KneeState) -> KneeMeasure:
     centroid = rest[tri].mean(axis=1)
     width = model.precursor.boundary_width
     ends = np.array([(s.x, y) for s in model.precursor.slits for y in (s.y_start, s.y_end)])
-    away = (_distance(centroid, ends) > TIP_ZONE * width) & (
-        _distance(centroid, rest[model.bonded]) > width
-    )
+    # a bonded patch is held rigidly, as a grip's jaw is: its edge is a singularity of
+    # the model whose field dies out within a few band widths (the grip zone's rule)
+    at_bond = _distance(centroid, rest[model.bonded]) <= GRIP_ZONE * width
+    away = (_distance(centroid, ends) > TIP_ZONE * width) & ~at_bond
     in_ribbon = mesh.ribbon_of >= 0
     peaks = [
         _peak(membrane + half_t * curv, membrane - half_t * curv, membrane, bending, centroid, m)
-        for m in (in_ribbon & away, ~in_ribbon & away)
+        for m in (in_ribbon & away, ~in_ribbon & away, at_bond)
     ]
     return KneeMeasure(
         angle=math.degrees(state.angle),
@@ -412,6 +446,9 @@ def measure(model: KneeModel, state: KneeState) -> KneeMeasure:
         on_skin=float(e.area[on].sum() / e.area.sum()),
         peak_ribbons=peaks[0],
         peak_band=peaks[1],
+        peak_bonds=peaks[2],
+        edge_strain=_edge_strain(mesh.outer_loop, model.bonded, rest, x),
+        energy=float(sum(e.energy(state.u))),
         positions=x.copy(),
         gap=gap,
     )
