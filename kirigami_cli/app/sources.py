@@ -113,11 +113,16 @@ def load_source(
     overrides = dict(sheet_overrides or {})
     if suffix == ".toml":
         from kirigami_cli.design.pipeline import Options, make_design, make_precursor_design
-        from kirigami_cli.design.target import PrecursorSpec
+        from kirigami_cli.design.target import PrecursorSpec, StackSpec
         from kirigami_cli.io.documents import load_document
 
         overrides.update({"material": material, "thickness": thickness})
         doc = load_document(path, overrides)
+        if isinstance(doc, StackSpec):
+            raise InputError(
+                f"'{path.name}' stacks several sheets ([[layer]]): predict it with "
+                "kirigami predict, which predicts each layer"
+            )
         if isinstance(doc, PrecursorSpec):
             flat = make_precursor_design(doc)
             return Source(

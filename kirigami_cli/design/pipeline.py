@@ -337,7 +337,7 @@ def _auto(target: Target, opts: Options) -> Design:
     the end to the next closest one.
     """
     tried: list[dict] = []
-    candidates = []
+    candidates: list[tuple] = []
     for method in ("affine", "local", "optimize"):
         progress.report(f"auto: trying {method}")
         try:

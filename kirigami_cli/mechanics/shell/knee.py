@@ -34,6 +34,13 @@ from kirigami_cli.geometry.precursor import Precursor
 from kirigami_cli.geometry.sheet_mesh import mesh_precursor
 from kirigami_cli.mechanics.arguments import check_poisson, check_positive_number
 from kirigami_cli.mechanics.shell.energy import ShellEnergy
+from kirigami_cli.mechanics.shell.prediction import (
+    GRIP_ZONE,
+    TIP_ZONE,
+    PeakStrain,
+    _distance,
+    _peak,
+)
 from kirigami_cli.mechanics.shell.solver import FreeBlock, minimize
 
 __all__ = ["Knee", "KneeModel", "KneeState"]
@@ -398,9 +405,9 @@ class KneeMeasure:
     gap_p95: float
     gap_max: float
     on_skin: float
-    peak_ribbons: object
-    peak_band: object
-    peak_bonds: object
+    peak_ribbons: PeakStrain
+    peak_band: PeakStrain
+    peak_bonds: PeakStrain
     edge_strain: float
     energy: float
     positions: np.ndarray = field(repr=False)
@@ -409,8 +416,6 @@ class KneeMeasure:
 
 def measure(model: KneeModel, state: KneeState) -> KneeMeasure:
     """Measure a solved state of ``model``."""
-    from kirigami_cli.mechanics.shell.prediction import GRIP_ZONE, TIP_ZONE, _distance, _peak
-
     e, mesh, knee = model.energy, model.mesh, model.knee
     x = e.positions(state.u)
     gap = knee.gap(x, state.angle)[0] - 0.5 * model.thickness
