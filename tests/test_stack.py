@@ -255,3 +255,10 @@ def test_predict_refuses_what_a_stack_cannot_take(tmp_path, cli, args, line):
     assert done.code == 2
     assert done.error_lines == [line]
     assert list(tmp_path.iterdir()) == []
+
+
+def test_loading_a_stack_as_one_sheet_is_refused_with_a_clear_line():
+    from kirigami_cli.app.sources import load_source
+
+    with pytest.raises(InputError, match=r"^'flower.toml' stacks several sheets \(\[\[layer\]\]\)"):
+        load_source(FLOWER)
