@@ -12,13 +12,11 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field, replace
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from kirigami_cli.app.design_run import DesignOptions, DesignRun, cut_files, lay_out_design
-from kirigami_cli.app.predict_run import PredictionRun, predict_source
-from kirigami_cli.app.sources import Source
 from kirigami_cli.defaults import (
     BOUNDARY_SAMPLES,
     GRIP,
@@ -33,6 +31,9 @@ from kirigami_cli.design.target import StackSpec
 from kirigami_cli.errors import InputError
 from kirigami_cli.geometry.layout import CutLayout, Label, Operation
 from kirigami_cli.geometry.stacking import placed
+
+if TYPE_CHECKING:
+    from kirigami_cli.app.predict_run import PredictionRun
 
 __all__ = ["StackPrediction", "StackRun", "design_stack", "load_stack", "predict_stack"]
 
@@ -343,6 +344,10 @@ def predict_stack(
             "from kirigami design) for it",
             field="buckling",
         )
+    # the prediction's imports only where a stack is predicted, not laid out
+    from kirigami_cli.app.predict_run import predict_source
+    from kirigami_cli.app.sources import Source
+
     sheet = spec.sheet
     runs, meshes = [], []
     # layers cut alike and stretched alike are predicted once (a flower's petals)
