@@ -105,4 +105,8 @@ MESH_REFINEMENT = 1
 #: grip axis); ``clamp`` holds everything within the grip size of each
 #: X-extreme rigidly.
 GRIPS = ("point", "jaw", "clamp")
+
+#: Where a sheet on a knee (a ``[knee]`` table) is bonded to the skin: its four
+#: corners (the paper's heater), or the middles of its two ends.
+KNEE_BONDS = ("corners", "ends")
 GRIP = "point"

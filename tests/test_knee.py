@@ -128,6 +128,27 @@ def test_the_sheet_follows_the_knee_bonded_at_its_corners(small):
     assert flat.edge_strain < 0.01
 
 
+def test_bonded_at_its_ends_the_sheet_stretches_less_and_lies_on_the_knee_less(small):
+    """Held at its ends' middles, as a grip holds it, the outline can straighten out
+    (the paper's mechanism): its edges stretch far less than with the corners held,
+    but the sheet unwraps off the leg."""
+    corners_model, corner_states = small
+    held = measure(corners_model, corner_states[-1])
+    model = KneeModel(
+        corners_model.precursor,
+        KNEE,
+        youngs_modulus=1.8,
+        poisson=0.49,
+        thickness=0.3,
+        bond_radius=3.0,
+        bonds="ends",
+    )
+    ends = measure(model, model.solve(math.radians(30.0)))
+    np.testing.assert_allclose(np.abs(model.anchors[:, 1]), 0.0, atol=1e-9)
+    assert ends.edge_strain < 0.5 * held.edge_strain
+    assert ends.on_skin < held.on_skin
+
+
 # ------------------------------------------------------------------ the file
 
 
@@ -149,6 +170,11 @@ def test_the_bundled_heater_reads_with_its_knee():
         (("angles = [0.0, 30.0, 60.0, 90.0]", "angles = [0.0, 170.0]"), "knee.angles[1]", None),
         (("bond_radius = 6.0", "bond_radius = 40.0"), "knee.bond_radius", None),
         (("bend_radius = 15.0", "bend_radius = 15.0\nstiffness = 2"), "knee.stiffness", None),
+        (
+            ("bond_radius = 6.0", 'bond_radius = 6.0\nbonds = "edges"'),
+            "knee.bonds",
+            "must be one of corners, ends, not 'edges'",
+        ),
     ],
 )
 def test_a_bad_knee_is_refused_naming_its_field(tmp_path, edit, field, message):
@@ -171,6 +197,7 @@ def test_the_heater_design_report_carries_its_knee(tmp_path, cli):
         "bend_radius_mm": 15.0,
         "angles_deg": [0.0, 30.0, 60.0, 90.0],
         "bond_radius_mm": 6.0,
+        "bonds": "corners",
     }
 
 

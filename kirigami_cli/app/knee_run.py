@@ -1,7 +1,7 @@
 """A sheet bonded to a bending knee (a ``[precursor]`` file with a ``[knee]`` table).
 
 :func:`predict_knee` lays the sheet on the straight leg, bonds its four corners
-and follows the knee's flexion through the file's angles in the 3D model
+(or its ends' middles) and follows the knee's flexion through the file's angles in the 3D model
 (:mod:`kirigami_cli.mechanics.shell.knee`, which states what it assumes about the
 knee); the :class:`KneeRun` renders its files as strings/bytes only.
 """
@@ -56,9 +56,9 @@ class KneeRun:
             limit = mat.limit_strain if level == "limit" else mat.allowable_strain
             what = "limit" if level == "limit" else "allowable"
             out.append(
-                f"the outline between the bonded corners stretches {100 * worst.edge_strain:.3g} % "
+                f"the outline between the bonds stretches {100 * worst.edge_strain:.3g} % "
                 f"at {worst.angle:g} degrees, past the {mat.name} {what} of {100 * limit:g} %: "
-                "with the corners held its band cannot straighten out and must stretch"
+                "held where it is bonded, its band cannot straighten out and must stretch"
             )
         for where in ("ribbons", "band"):
             worst = max(self.measures, key=lambda m: getattr(m, f"peak_{where}").value)
@@ -112,8 +112,8 @@ class KneeRun:
             "knee": knee.as_dict(),
             "assumes": (
                 "the leg a tube round an axis that bends on an arc through the joint; "
-                "rigid skin; the sheet bonded at its four corners, free elsewhere but "
-                "kept out of the leg; no friction, gravity or adhesion between the corners"
+                f"rigid skin; the sheet bonded at its {_WHERE[knee.bonds]}, free elsewhere but "
+                "kept out of the leg; no friction, gravity or adhesion between the bonds"
             ),
             "angles": self._rows(),
             "warnings": list(self.warnings),
@@ -156,7 +156,7 @@ class KneeRun:
         assert knee is not None
         lines = [
             f"{self.name}: on a knee (leg radius {knee.radius:g} mm, joint bend radius "
-            f"{knee.bend_radius:g} mm) bending {self._span()}, bonded at four corners "
+            f"{knee.bend_radius:g} mm) bending {self._span()}, bonded at its {_WHERE[knee.bonds]} "
             "(3D model with the leg as an obstacle; its error on a knee is not measured)"
         ]
         for m in self.measures:
@@ -169,6 +169,9 @@ class KneeRun:
                 f"beside the bonds; edges stretched {100 * m.edge_strain:.1f} %"
             )
         return "\n".join(lines)
+
+
+_WHERE = {"corners": "four corners", "ends": "ends' middles"}
 
 
 def _mm(value: float) -> str:
@@ -218,6 +221,7 @@ def predict_knee(
         poisson=mat.poisson,
         thickness=t,
         bond_radius=knee.bond_radius,
+        bonds=knee.bonds,
         refinement=refinement,
     )
     measures = tuple(measure(sim, sim.solve(math.radians(a))) for a in knee.angles)

@@ -124,13 +124,16 @@ class KneeSpec:
     angles : tuple of float
         Flexion angles to show the sheet at, increasing (degrees).
     bond_radius : float
-        Radius of the bonded patch round each corner (mm).
+        Radius of each bonded patch (mm).
+    bonds : {"corners", "ends"}
+        Where the patches are: the outline's four corners, or its ends' middles.
     """
 
     radius: float
     bend_radius: float
     angles: tuple[float, ...]
     bond_radius: float
+    bonds: str = "corners"
 
     def as_dict(self) -> dict:
         return {
@@ -138,6 +141,7 @@ class KneeSpec:
             "bend_radius_mm": self.bend_radius,
             "angles_deg": list(self.angles),
             "bond_radius_mm": self.bond_radius,
+            "bonds": self.bonds,
         }
 
 

@@ -9,6 +9,7 @@ from pathlib import Path
 
 import numpy as np
 
+from kirigami_cli.defaults import KNEE_BONDS
 from kirigami_cli.design.target import KneeSpec, PrecursorSpec, UnitSpec
 from kirigami_cli.errors import InputError
 from kirigami_cli.geometry.units import joined_outline
@@ -91,7 +92,8 @@ MAX_KNEE_ANGLE = 150.0
 
 def _knee(table: _Table, ring: np.ndarray) -> KneeSpec:
     """The ``[knee]`` table: the leg's radius and the joint's bend radius (mm), the
-    flexion angles (degrees, increasing) and the bonded patches' radius (mm)."""
+    flexion angles (degrees, increasing), the bonded patches' radius (mm) and where
+    they are (``bonds``: four corners, the default, or the ends' middles)."""
     radius = table.number("radius", hi=MAX_SIZE)
     bend_radius = table.number("bend_radius", hi=MAX_SIZE)
     raw = table.raw("angles")
@@ -105,8 +107,13 @@ def _knee(table: _Table, ring: np.ndarray) -> KneeSpec:
         raise InputError("must increase", field="knee.angles")
     width, height = np.ptp(ring, axis=0)
     bond = table.number("bond_radius", hi=0.25 * float(min(width, height)))
+    bonds = table.string("bonds", "corners")
+    if bonds not in KNEE_BONDS:
+        raise InputError(
+            f"must be one of {', '.join(KNEE_BONDS)}, not '{bonds}'", field="knee.bonds"
+        )
     table.finish()
-    return KneeSpec(float(radius), float(bend_radius), angles, float(bond))
+    return KneeSpec(float(radius), float(bend_radius), angles, float(bond), bonds)
 
 
 #: How units are placed: side by side along X (joined by a wide ribbon), stacked

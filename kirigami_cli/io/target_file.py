@@ -160,6 +160,7 @@ _KNOWN_KEYS = frozenset(
         "bend_radius",
         "angles",
         "bond_radius",
+        "bonds",
     ]
 )
 

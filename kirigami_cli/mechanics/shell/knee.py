@@ -10,12 +10,13 @@ stretched by ``(bend_radius + radius) / bend_radius`` while the skin of the thig
 and the shin is not. The heater is the cut sheet meshed as for the 3D model
 (:mod:`kirigami_cli.mechanics.shell.energy`), its X along the leg (its centre
 over the knee's) and Y round it, laid on the skin of the straight leg with no
-stretch (a tube is developable); patches at its four corners are bonded to the
-skin and follow it; everywhere else the sheet is free but cannot pass into the
-leg (a penalty on each vertex's depth below the skin, the sheet's mid-surface
-held half its thickness out). No friction, no gravity, no adhesion between the
-corners. The flexion is followed from 0 in steps, each solved by Newton to a
-stable equilibrium (:func:`~kirigami_cli.mechanics.shell.solver.minimize`).
+stretch (a tube is developable); patches at its four corners (or at the middles
+of its two ends) are bonded to the skin and follow it; everywhere else the sheet
+is free but cannot pass into the leg (a penalty on each vertex's depth below the
+skin, the sheet's mid-surface held half its thickness out). No friction, no
+gravity, no adhesion between the bonds. The flexion is followed from 0 in
+steps, each solved by Newton to a stable equilibrium
+(:func:`~kirigami_cli.mechanics.shell.solver.minimize`).
 
 Units: mm, MPa, N, radians.
 """
@@ -29,6 +30,7 @@ import numpy as np
 import scipy.sparse as sp
 
 from kirigami_cli import progress
+from kirigami_cli.defaults import KNEE_BONDS as BONDS
 from kirigami_cli.errors import ConvergenceError, DesignError
 from kirigami_cli.geometry.precursor import Precursor
 from kirigami_cli.geometry.sheet_mesh import mesh_precursor
@@ -43,7 +45,7 @@ from kirigami_cli.mechanics.shell.prediction import (
 )
 from kirigami_cli.mechanics.shell.solver import FreeBlock, minimize
 
-__all__ = ["Knee", "KneeModel", "KneeState"]
+__all__ = ["BONDS", "Knee", "KneeModel", "KneeState"]
 
 #: Contact stiffness of a vertex, as a multiple of its membrane stiffness
 #: ``E t A / w^2`` (A its share of the area, w the ribbon width): stiff enough that
@@ -165,7 +167,10 @@ class KneeModel:
     youngs_modulus, poisson, thickness : float
         MPa, -, mm.
     bond_radius : float
-        Radius of the bonded patch round each of the outline's four corners (mm).
+        Radius of each bonded patch (mm).
+    bonds : {"corners", "ends"}
+        Where the patches are: round the outline's four corners, or round the
+        middles of its two ends (where a grip holds a stretched sheet).
     refinement : int
         Mesh refinement (:func:`kirigami_cli.geometry.sheet_mesh.mesh_precursor`).
     """
@@ -179,6 +184,7 @@ class KneeModel:
         poisson: float,
         thickness: float,
         bond_radius: float,
+        bonds: str = "corners",
         refinement: int = 1,
     ):
         check_positive_number(youngs_modulus, "youngs_modulus")
@@ -193,15 +199,18 @@ class KneeModel:
         x0, _, x1, _ = precursor.bounds
         self.s = v[:, 0] - 0.5 * (x0 + x1)  # along the leg, from the knee's centre
         self.psi = v[:, 1] / knee.radius  # round it, from the front
-        self.corners = _corners(precursor.outline)
+        if bonds not in BONDS:
+            raise ValueError(f"bonds must be one of {BONDS} (got {bonds!r})")
+        self.bonds = bonds
+        self.anchors = _corners(precursor.outline) if bonds == "corners" else _ends(v)
         bonded = np.unique(
             np.concatenate(
-                [np.flatnonzero(np.hypot(*(v - c).T) <= bond_radius) for c in self.corners]
+                [np.flatnonzero(np.hypot(*(v - c).T) <= bond_radius) for c in self.anchors]
             )
         )
         if bonded.size < 12:
             raise DesignError(
-                f"the bonded patches ({bond_radius:g} mm round each corner) hold only "
+                f"the bonded patches ({bond_radius:g} mm round each anchor) hold only "
                 f"{bonded.size} points of the mesh: make them larger"
             )
         self.bonded = bonded
@@ -334,6 +343,16 @@ def _edge_strain(loop: np.ndarray, bonded: np.ndarray, rest: np.ndarray, x: np.n
         now = np.sum(np.linalg.norm(np.diff(x[run], axis=0), axis=1))
         worst = max(worst, float(now / flat - 1.0))
     return worst
+
+
+def _ends(vertices: np.ndarray) -> np.ndarray:
+    """The middles of the sheet's two ends, where the grip axis leaves it (2, 2)."""
+    x0, x1 = vertices[:, 0].min(), vertices[:, 0].max()
+    out = []
+    for x in (x0, x1):
+        ys = vertices[np.abs(vertices[:, 0] - x) <= 1e-9 * (x1 - x0), 1]
+        out.append([x, 0.5 * (ys.min() + ys.max())])
+    return np.array(out)
 
 
 def _corners(outline: np.ndarray) -> np.ndarray:
