@@ -66,13 +66,12 @@ def _set_note(material: str) -> str:
     return f"set stretched ({material}: the sheet goes flat again when let go unless set)"
 
 
-def _stacking(spec: StackSpec) -> list[str]:
-    """The assembly, step by step, as the report and the summary give it."""
+def _stacking(spec: StackSpec, precursors) -> list[str]:
+    """The assembly, step by step, as the report and the summary give it, from each
+    layer's laid-out sheet (``precursors``, bottom first)."""
     lines = []
-    for k, layer in enumerate(spec.layers):
-        flat, stretched = grip_distance(
-            make_precursor_design(layer.precursor).precursor, layer.strain
-        )
+    for k, (layer, precursor) in enumerate(zip(spec.layers, precursors, strict=True)):
+        flat, stretched = grip_distance(precursor, layer.strain)
         lines.append(
             f"layer {k + 1} ({layer.precursor.name}): stretch grip to grip {flat:.2f} -> "
             f"{stretched:.2f} mm (strain {layer.strain:g}), turn {layer.turn:g} deg"
@@ -129,7 +128,7 @@ class StackRun:
                 }
                 for k, (run, layer) in enumerate(zip(self.layers, self.spec.layers, strict=True))
             ],
-            "stacking": _stacking(self.spec)
+            "stacking": _stacking(self.spec, [r.design.precursor for r in self.layers])
             + [
                 f"set each layer so: {_set_note(sheet.material.name)}",
                 "stack them bottom (layer 1) to top on one axis through their left grips "
@@ -163,7 +162,8 @@ class StackRun:
 
     def summary(self) -> str:
         lines = [f"{self.name}: {len(self.layers)} layers, each cut, stretched and set on its own"]
-        lines += [f"  {line}" for line in _stacking(self.spec)]
+        precursors = [r.design.precursor for r in self.layers]
+        lines += [f"  {line}" for line in _stacking(self.spec, precursors)]
         lines.append(
             "  then stacked bottom to top on one axis through their left grips "
             "(see the report's stacking); kirigami predict shows the stack"
@@ -258,7 +258,7 @@ class StackPrediction:
             "model": model,
             "model_known_error_pct": KNOWN_ERROR[model],
             "layers": self._rows(),
-            "stacking": _stacking(self.spec),
+            "stacking": _stacking(self.spec, [r.source.precursor for r in self.layers]),
             "warnings": list(self.warnings),
         }
 
