@@ -262,3 +262,19 @@ def test_loading_a_stack_as_one_sheet_is_refused_with_a_clear_line():
 
     with pytest.raises(InputError, match=r"^'flower.toml' stacks several sheets \(\[\[layer\]\]\)"):
         load_source(FLOWER)
+
+
+def test_a_layers_report_gives_predict_its_strain_and_the_stacks_shape(tmp_path, cli, predicted):
+    """Read back from its report and cut file, a layer is predicted at the strain it
+    is set at, to the shape the stack's prediction gives it."""
+    assert cli("design", FLOWER, "-o", tmp_path, "-q").code == 0
+    report = json.loads((tmp_path / "flower-layer4.json").read_text())
+    assert report["set_strain"] == 0.15
+    assert report["stack"] == {"name": "flower", "layer": 4, "of": 6, "turn_deg": 60.0}
+    from kirigami_cli.app.predict_run import run_prediction
+
+    run = run_prediction(tmp_path / "flower-layer4.json", None)
+    assert run.source.design_strain == 0.15
+    assert run.last.gaussian_curvature == pytest.approx(
+        predicted.layers[3].last.gaussian_curvature, rel=1e-6
+    )

@@ -183,9 +183,13 @@ def _from_report(path: Path, overrides: dict, material, thickness) -> Source:
         raise InputError(f"{path.name} is not a kirigami design report (not a JSON object)")
     try:
         sheet = report["sheet"]
-        # a flat sheet's report ([precursor] file) has no design strain
+        # a flat sheet's report ([precursor] file) has no design strain, but a stacked
+        # layer's has the strain it is set at
         flat = report.get("kind") == "precursor"
-        eps = None if flat else float(report["eps_re"])
+        if flat:
+            eps = float(report["set_strain"]) if "set_strain" in report else None
+        else:
+            eps = float(report["eps_re"])
         # a preset's strain limits where the report names one (a report gives none)
         preset = PRESETS.get(str(sheet["material"]).upper())
         mat = Material(
@@ -207,7 +211,7 @@ def _from_report(path: Path, overrides: dict, material, thickness) -> Source:
     name = check_name(report.get("name", path.stem), field="name", source=path.name)
     values: dict[str, float | None] = {f"sheet.{k}": v for k, v in widths.items()}
     if eps is not None:
-        values["eps_re"] = eps
+        values["set_strain" if flat else "eps_re"] = eps
     values["sheet.thickness_mm"] = mat.default_thickness
     values["sheet.youngs_modulus_mpa"] = mat.youngs_modulus
     for key, value in values.items():

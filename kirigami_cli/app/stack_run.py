@@ -180,9 +180,7 @@ def design_stack(spec: StackSpec, options: DesignOptions | None = None) -> Stack
         If a layer's layout would not cut out one sound sheet.
     """
     opts = options or DesignOptions()
-    runs = tuple(
-        lay_out_design(make_precursor_design(layer.precursor), opts) for layer in spec.layers
-    )
+    runs = tuple(lay_out_design(_layer_design(spec, k), opts) for k in range(len(spec.layers)))
     # one operation per kind across the layers (one DXF layer each): every inner cut
     # of every part before any outline, the order a laser job wants
     operations: dict[str, Operation] = {}
@@ -203,6 +201,19 @@ def design_stack(spec: StackSpec, options: DesignOptions | None = None) -> Stack
         x += (x1 - x0) + NEST_GAP
     sheet, _ = CutLayout(tuple(operations.values()), tuple(labels)).on_page(SVG_MARGIN)
     return StackRun(spec, runs, sheet, opts)
+
+
+def _layer_design(spec: StackSpec, k: int):
+    """Layer ``k`` laid out, its report saying the strain it is set at and its place in
+    the stack (so ``kirigami predict NAME-layerK.json`` predicts it there)."""
+    layer = spec.layers[k]
+    design = make_precursor_design(layer.precursor)
+    report = dict(
+        design.report,
+        set_strain=layer.strain,
+        stack={"name": spec.name, "layer": k + 1, "of": len(spec.layers), "turn_deg": layer.turn},
+    )
+    return replace(design, report=report)
 
 
 @dataclass(frozen=True)
