@@ -6,7 +6,7 @@ import pytest
 from conftest import DESIGNS
 from shapely.geometry import Polygon
 
-from kirigami_cli.design.pipeline import make_precursor_design
+from kirigami_cli.design.flat_sheet import make_precursor_design
 from kirigami_cli.design.target import PrecursorSpec
 from kirigami_cli.io.documents import load_document
 from kirigami_cli.mechanics import forward

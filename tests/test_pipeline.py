@@ -15,11 +15,11 @@ from shapely.geometry import Point, Polygon
 
 from kirigami_cli.design import pipeline
 from kirigami_cli.design import refine as refine_module
+from kirigami_cli.design.flat_sheet import make_precursor_design
 from kirigami_cli.design.inverse import affine_mapping
 from kirigami_cli.design.pipeline import (
     Options,
     make_design,
-    make_precursor_design,
     ribbon_width_for_count,
 )
 from kirigami_cli.errors import DesignError, InputError, MethodRefused

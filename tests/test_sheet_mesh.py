@@ -87,7 +87,7 @@ def test_a_sheet_a_vertical_line_crosses_twice_is_refused():
 def test_a_sheet_of_stacked_units_is_meshed_round_every_slot():
     from pathlib import Path
 
-    from kirigami_cli.design.pipeline import make_precursor_design
+    from kirigami_cli.design.flat_sheet import make_precursor_design
     from kirigami_cli.io.documents import load_document
 
     p = make_precursor_design(

@@ -14,8 +14,8 @@ import pytest
 from conftest import DESIGNS, DOME, run_cli
 
 from kirigami_cli.app.sources import load_source
+from kirigami_cli.design.flat_sheet import make_precursor_design
 from kirigami_cli.design.inverse import affine_mapping
-from kirigami_cli.design.pipeline import make_precursor_design
 from kirigami_cli.errors import InputError
 from kirigami_cli.geometry.outline import upper_half
 from kirigami_cli.io.documents import load_document

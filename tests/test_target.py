@@ -487,7 +487,7 @@ def test_check_choice():
 def test_precursor_file_drops_slits_shorter_than_four_ribbon_widths(write_target):
     """min_slit_length defaults to 4 ribbon widths for a [precursor] sheet too, as for a
     target (docs/target-format.md)."""
-    from kirigami_cli.design.pipeline import make_precursor_design
+    from kirigami_cli.design.flat_sheet import make_precursor_design
     from kirigami_cli.io.documents import load_document
 
     # a rhombus: the slits shorten towards its two tips

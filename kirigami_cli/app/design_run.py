@@ -29,8 +29,9 @@ from kirigami_cli.defaults import (
     VERIFY_MODELS,
 )
 from kirigami_cli.design.fabrication import FabricationOptions, check_layout, fabrication_options
+from kirigami_cli.design.flat_sheet import make_precursor_design
 from kirigami_cli.design.grips import GripDistances, grip_distances
-from kirigami_cli.design.pipeline import Design, Options, make_design, make_precursor_design
+from kirigami_cli.design.pipeline import Design, Options, make_design
 from kirigami_cli.design.target import PrecursorSpec, StackSpec, Target
 from kirigami_cli.geometry.layout import CutLayout, layout_from_precursor
 from kirigami_cli.limits import (

@@ -16,7 +16,7 @@ from typing import Any
 import numpy as np
 
 from kirigami_cli.defaults import MESH_REFINEMENT
-from kirigami_cli.design.pipeline import make_precursor_design
+from kirigami_cli.design.flat_sheet import make_precursor_design
 from kirigami_cli.design.target import PrecursorSpec
 from kirigami_cli.errors import InputError
 from kirigami_cli.mechanics.shell.knee import Knee, KneeMeasure, KneeModel, measure

@@ -112,7 +112,8 @@ def load_source(
     suffix = path.suffix.lower()
     overrides = dict(sheet_overrides or {})
     if suffix == ".toml":
-        from kirigami_cli.design.pipeline import Options, make_design, make_precursor_design
+        from kirigami_cli.design.flat_sheet import make_precursor_design
+        from kirigami_cli.design.pipeline import Options, make_design
         from kirigami_cli.design.target import PrecursorSpec, StackSpec
         from kirigami_cli.io.documents import load_document
 
