@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 from conftest import DESIGNS
 
-from kirigami_cli.app.stack_run import design_stack, load_stack, predict_stack
+from kirigami_cli.app.stack_run import design_stack, predict_stack
 from kirigami_cli.errors import InputError
 from kirigami_cli.geometry.stacking import placed
 from kirigami_cli.io.documents import load_document
@@ -158,15 +158,19 @@ def test_the_flower_writes_a_laser_file_per_layer_and_one_sheet_of_all(tmp_path,
 
 
 def test_designing_the_flower_twice_gives_the_same_bytes(tmp_path):
-    spec = load_stack(FLOWER)
+    spec = load_document(FLOWER)
     first = design_stack(spec).files(tmp_path, ("dxf", "svg", "json"))
-    second = design_stack(load_stack(FLOWER)).files(tmp_path, ("dxf", "svg", "json"))
+    second = design_stack(load_document(FLOWER)).files(tmp_path, ("dxf", "svg", "json"))
     assert first == second
 
 
-def test_load_stack_is_none_for_a_single_sheet():
-    assert load_stack(DESIGNS / "wave.toml") is None
-    assert load_stack(DESIGNS / "droplet.toml") is None
+def test_dispatch_tells_a_stack_from_a_single_sheet_and_a_knee():
+    from kirigami_cli.app.dispatch import _kind
+
+    assert _kind(FLOWER) == "stack"
+    assert _kind(DESIGNS / "knee-heater.toml") == "knee"
+    assert _kind(DESIGNS / "wave.toml") is None
+    assert _kind(DESIGNS / "droplet.toml") is None
 
 
 # ------------------------------------------------------------------- predict
@@ -175,7 +179,7 @@ def test_load_stack_is_none_for_a_single_sheet():
 @pytest.fixture(scope="module")
 def predicted():
     """The flower predicted by the energy model (about 4 s)."""
-    return predict_stack(load_stack(FLOWER), model="energy")
+    return predict_stack(load_document(FLOWER), model="energy")
 
 
 def test_every_petal_pops_into_a_dome_on_its_side_of_the_axis(predicted):
@@ -212,7 +216,7 @@ def test_the_3d_model_makes_each_petal_a_dome_popping_up_too(tmp_path):
     turn, the larger one reaching further."""
     path = tmp_path / "pair.toml"
     path.write_text(PETAL)
-    run = predict_stack(load_stack(path), model="shell", grip="jaw")
+    run = predict_stack(load_document(path), model="shell", grip="jaw")
     rows = run.report()["layers"]
     assert [r["curvature_sign"] for r in rows] == [1, 1]
     assert all(r["max_apex_height_mm"] > 1.0 for r in rows)

@@ -123,15 +123,14 @@ class KneeRun:
         """NAME-knee-<deg>.{ply,obj,stl} per angle, NAME-knee.png, then NAME-knee.json."""
         from kirigami_cli.io.export import checksums, report_json
         from kirigami_cli.io.export.knee import knee_png
-        from kirigami_cli.io.export.mesh import obj_string, ply_string, stl_string
+        from kirigami_cli.io.export.mesh import mesh_texts
 
         out: dict[Path, str | bytes] = {}
-        writers = (("ply", ply_string), ("obj", obj_string), ("stl", stl_string))
         for m in self.measures:
-            for fmt, writer in writers:
-                if fmt in formats:
-                    stem = f"{self.name}-knee-{m.angle:g}"
-                    out[directory / f"{stem}.{fmt}"] = writer(m.positions, self.triangles)
+            texts = mesh_texts(
+                f"{self.name}-knee-{m.angle:g}", m.positions, self.triangles, formats
+            )
+            out |= {directory / name: text for name, text in texts.items()}
         if "png" in formats:
             knee = self.spec.knee
             assert knee is not None

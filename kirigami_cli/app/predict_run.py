@@ -173,17 +173,15 @@ class PredictionRun:
     def files(self, directory: Path, formats: tuple[str, ...]) -> dict[Path, str | bytes]:
         """Rendered outputs by path: NAME-pred.{ply,obj,stl,png,json}, NAME-{front,top,side}.csv."""
         from kirigami_cli.io.export import checksums, report_json
-        from kirigami_cli.io.export.mesh import obj_string, ply_string, stl_string
+        from kirigami_cli.io.export.mesh import MESH_FORMATS, mesh_texts
         from kirigami_cli.io.export.prediction import prediction_png, profiles_csv
 
         stem = self.source.name
         out: dict[Path, str | bytes] = {}
-        need_mesh = any(f in formats for f in ("ply", "obj", "stl"))
-        if need_mesh:
+        if any(f in formats for f in MESH_FORMATS):
             verts, faces = self.last.surface_mesh()
-        for fmt, writer in (("ply", ply_string), ("obj", obj_string), ("stl", stl_string)):
-            if fmt in formats:
-                out[directory / f"{stem}-pred.{fmt}"] = writer(verts, faces)
+            texts = mesh_texts(f"{stem}-pred", verts, faces, formats)
+            out |= {directory / name: text for name, text in texts.items()}
         if "csv" in formats:
             for name, text in profiles_csv(self.last).items():
                 out[directory / f"{stem}-{name}.csv"] = text

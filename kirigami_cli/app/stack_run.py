@@ -18,13 +18,8 @@ import numpy as np
 
 from kirigami_cli.app.design_run import DesignOptions, DesignRun, cut_files, lay_out_design
 from kirigami_cli.defaults import (
-    BOUNDARY_SAMPLES,
-    GRIP,
     KNOWN_ERROR,
-    MESH_REFINEMENT,
-    MODEL,
     SVG_MARGIN,
-    TOLERANCE,
 )
 from kirigami_cli.design.flat_sheet import make_precursor_design
 from kirigami_cli.design.pipeline import grip_distance
@@ -36,23 +31,12 @@ from kirigami_cli.geometry.stacking import placed
 if TYPE_CHECKING:
     from kirigami_cli.app.predict_run import PredictionRun
 
-__all__ = ["StackPrediction", "StackRun", "design_stack", "load_stack", "predict_stack"]
+__all__ = ["StackPrediction", "StackRun", "design_stack", "predict_stack"]
 
 #: Space between neighbouring layers on the sheet that holds them all (mm).
 NEST_GAP = 5.0
 #: Height of the layer names on that sheet (mm).
 LABEL_HEIGHT = 2.5
-
-
-def load_stack(path: str | Path, sheet_overrides: dict | None = None) -> StackSpec | None:
-    """The file's stacked layers, or None when ``path`` is not a ``[[layer]]`` file."""
-    path = Path(path)
-    if path.suffix.lower() != ".toml":
-        return None
-    from kirigami_cli.io.documents import load_document
-
-    doc = load_document(path, sheet_overrides)
-    return doc if isinstance(doc, StackSpec) else None
 
 
 def _layer_warnings(runs) -> tuple[str, ...]:
@@ -278,7 +262,7 @@ class StackPrediction:
         """Each layer's NAME-layerK-* (as :meth:`PredictionRun.files`), the stack's
         mesh NAME-pred.{ply,obj,stl} and picture NAME-pred.png, then NAME-pred.json."""
         from kirigami_cli.io.export import checksums, report_json
-        from kirigami_cli.io.export.mesh import obj_string, ply_string, stl_string
+        from kirigami_cli.io.export.mesh import mesh_texts
         from kirigami_cli.io.export.prediction import stack_png
 
         out: dict[Path, str | bytes] = {}
@@ -287,9 +271,8 @@ class StackPrediction:
         verts = np.vstack([v for v, _ in self.meshes])
         offsets = np.cumsum([0] + [len(v) for v, _ in self.meshes[:-1]])
         faces = np.vstack([f + o for (_, f), o in zip(self.meshes, offsets, strict=True)])
-        for fmt, writer in (("ply", ply_string), ("obj", obj_string), ("stl", stl_string)):
-            if fmt in formats:
-                out[directory / f"{self.name}-pred.{fmt}"] = writer(verts, faces)
+        texts = mesh_texts(f"{self.name}-pred", verts, faces, formats)
+        out |= {directory / name: text for name, text in texts.items()}
         if "png" in formats:
             model = self.layers[0].model
             out[directory / f"{self.name}-pred.png"] = stack_png(
@@ -324,18 +307,11 @@ class StackPrediction:
 
 
 def predict_stack(
-    spec: StackSpec,
-    strains: list[float] | None = None,
-    *,
-    model: str = MODEL,
-    boundary_samples: int = BOUNDARY_SAMPLES,
-    buckling: bool = False,
-    refinement: int = MESH_REFINEMENT,
-    grip: str = GRIP,
-    grip_size: float | None = None,
-    tolerance: float = TOLERANCE,
+    spec: StackSpec, strains: list[float] | None = None, *, buckling: bool = False, **options
 ) -> StackPrediction:
-    """Predict every layer at its own strain and place it in the stack.
+    """Predict every layer at its own strain and place it in the stack; ``options``
+    as :func:`~kirigami_cli.app.predict_run.predict_source`'s (model, boundary
+    samples, the 3D model's refinement and grip, tolerance).
 
     Raises
     ------
@@ -362,35 +338,22 @@ def predict_stack(
 
     sheet = spec.sheet
     runs, meshes = [], []
-    # layers cut alike and stretched alike are predicted once (a flower's petals)
-    done: dict[tuple[bytes, float], PredictionRun] = {}
+    # layers cut, set and stretched alike are predicted once (a flower's petals)
+    done: dict[tuple, PredictionRun] = {}
     for k, layer in enumerate(spec.layers):
         flat = make_precursor_design(layer.precursor)
-        key = (np.ascontiguousarray(flat.precursor.outline).tobytes(), layer.strain)
-        if key in done:
-            run = replace(done[key], source=replace(done[key].source, name=layer.precursor.name))
-            runs.append(run)
-            meshes.append(_placed_mesh(run, layer, k * sheet.thickness))
-            continue
-        src = Source(
-            layer.precursor.name,
-            flat.precursor,
-            sheet.material,
-            sheet.thickness,
-            design_strain=layer.strain,
-            pop=flat.ribbon_pop,
-        )
-        run = predict_source(
-            src,
-            [layer.strain],
-            model=model,
-            boundary_samples=boundary_samples,
-            refinement=refinement,
-            grip=grip,
-            grip_size=grip_size,
-            tolerance=tolerance,
-        )
-        done[key] = run
+        key = (flat.precursor.outline.tobytes(), flat.ribbon_pop, layer.strain)
+        if key not in done:
+            src = Source(
+                layer.precursor.name,
+                flat.precursor,
+                sheet.material,
+                sheet.thickness,
+                design_strain=layer.strain,
+                pop=flat.ribbon_pop,
+            )
+            done[key] = predict_source(src, [layer.strain], **options)
+        run = replace(done[key], source=replace(done[key].source, name=layer.precursor.name))
         runs.append(run)
         meshes.append(_placed_mesh(run, layer, k * sheet.thickness))
     return StackPrediction(spec, tuple(runs), tuple(meshes))

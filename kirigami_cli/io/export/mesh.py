@@ -97,3 +97,16 @@ def stl_string(vertices, faces, name: str = "kirigami") -> str:
         ]
     lines.append(f"endsolid {name}")
     return "\n".join(lines) + "\n"
+
+
+#: The mesh formats, in the order their files are rendered.
+MESH_FORMATS = ("ply", "obj", "stl")
+
+
+def mesh_texts(stem: str, vertices, faces, formats) -> dict[str, str]:
+    """The mesh rendered as ``{stem}.{fmt}`` for each of :data:`MESH_FORMATS` in
+    ``formats`` (file name -> text), in that order."""
+    writers = {"ply": ply_string, "obj": obj_string, "stl": stl_string}
+    return {
+        f"{stem}.{fmt}": writers[fmt](vertices, faces) for fmt in MESH_FORMATS if fmt in formats
+    }
