@@ -6,7 +6,7 @@
   matrix against the O(N) bending energy;
 * :mod:`~kirigami_cli.mechanics.kinematic`: the affine map on a rhombus, whose
   Y-scale has a closed form;
-* :mod:`~kirigami_cli.mechanics.equilibrium`: the SLSQP problem's gradient and
+* :mod:`~kirigami_cli.mechanics.equilibrium`: the SQP problem's gradient and
   constraint Jacobians against central differences, and its solutions against
   the constraints.
 """

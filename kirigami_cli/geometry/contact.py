@@ -78,6 +78,10 @@ def clearance(thickness: float, cut_width: float) -> float:
     return min(float(thickness), 0.5 * max(float(cut_width), 0.0))
 
 
+#: Distances this close (relative) are one tie (:func:`_first_of_ties`).
+_TIE_RTOL = 1e-9
+
+
 def sheet_contacts(prediction, precursor, thickness: float) -> list[Contact]:
     """:func:`ribbon_contacts` of a prediction (anything with ``ribbon_mesh()``)
     of ``precursor``, with the sheet's :func:`clearance`."""
@@ -207,10 +211,24 @@ def _closest(vertices, points, faces, clearance):
     p = points[which]
     q = closest_on_triangles(p, tri[cand, 0], tri[cand, 1], tri[cand, 2])
     d = np.linalg.norm(p - q, axis=1)
-    i = int(np.argmin(d))
+    i = _first_of_ties(d, 0.5 * (p + q))
     if d[i] >= clearance:
         return None
     return float(d[i]), 0.5 * (p[i] + q[i])
+
+
+def _first_of_ties(d: np.ndarray, at: np.ndarray) -> int:
+    """Index of the smallest of ``d`` (n,); of values equal to it within rounding,
+    the one whose point ``at`` (n, 3) lies highest in y, then lowest in x.
+
+    A symmetric sheet has mirror pairs of closest points: rounding, which differs
+    between BLAS kernels, must not choose which of them is reported.
+    """
+    tied = np.nonzero(d <= d.min() + _TIE_RTOL * max(float(d.min()), 1.0))[0]
+    if tied.size == 1:
+        return int(tied[0])
+    key = np.round(at[tied] / _TIE_RTOL**0.5) * _TIE_RTOL**0.5
+    return int(tied[np.lexsort((key[:, 0], -key[:, 1]))[0]])
 
 
 def closest_on_triangles(p, a, b, c):

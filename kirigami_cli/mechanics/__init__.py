@@ -10,7 +10,8 @@ One job per module, lowest first (each imports only those above it):
 * ``boundary``: the boundary ribbon's reference discretisation;
 * ``boundary_state``: a deformed boundary (vertices, joints, bending energy);
 * ``kinematic``: the affine-map model of the stretched boundary;
-* ``equilibrium``: the energy model (SLSQP equilibria, continuation with retries);
+* ``equilibrium``: the energy model (SQP equilibria, continuation with retries);
+* ``sqp``: the small SQP solver the energy model uses (scipy's SLSQP its fallback);
 * ``surface``: ribbon tilt and placement, Gaussian curvature, meshes;
 * ``forward``: the forward model's API (``predict``, ``sweep``, ``Prediction``);
 * ``buckling``: sequential buckling along a strain path;

@@ -4,8 +4,8 @@ The boundary ribbon is an inextensible rod with in-plane bending stiffness
 ``B_b = E t w_b^3 / 12``; the ribbons are elastica whose energy depends on their
 chord only (:func:`kirigami_cli.mechanics.ribbon_energy.energy_from_chord`). The
 equilibrium at a strain minimises the total energy subject to the grip distance
-and ``chord <= length`` (SLSQP on whitened segment angles, see
-:class:`EnergySolver`), and a strain path is followed by continuation
+and ``chord <= length`` (SQP, :mod:`kirigami_cli.mechanics.sqp`, on whitened
+segment angles, see :class:`EnergySolver`), and a strain path is followed by continuation
 (:meth:`EnergySolver.follow`): every equilibrium starts from the previous one,
 and a step that does not converge is retried in sub-steps.
 
@@ -24,11 +24,10 @@ import contextlib
 import math
 
 import numpy as np
-from scipy import linalg, optimize
 from threadpoolctl import threadpool_limits
 
 from kirigami_cli.errors import ConvergenceError, DesignError
-from kirigami_cli.mechanics import ribbon_energy
+from kirigami_cli.mechanics import ribbon_energy, sqp
 from kirigami_cli.mechanics.boundary import Reference, mirror, reach_hint
 from kirigami_cli.mechanics.boundary_state import (
     Configuration,
@@ -47,13 +46,14 @@ __all__ = ["MAX_STRAIN_STEP", "EnergySolver", "single_threaded_blas"]
 #: ends would touch (the model has no self-contact).
 _MIN_CHORD_RATIO = 1e-3
 
-#: SLSQP settings. The objective is scaled to O(1-10); its rounding noise is
-#: ~1e-14, so a tighter ftol than 1e-11 makes SLSQP wander at the noise level.
-_SLSQP_FTOL = 1e-11
-_SLSQP_MAXITER = 200
+#: Solver settings (:func:`kirigami_cli.mechanics.sqp.minimize`, and SLSQP where
+#: it falls back). The objective is scaled to O(1-10); its rounding noise is
+#: ~1e-14, so a tighter ftol than 1e-11 makes a solver wander at the noise level.
+_SOLVER_FTOL = 1e-11
+_SOLVER_MAXITER = 200
 
 #: A strain path is followed in steps no larger than this: each equilibrium
-#: starts from the previous one, which keeps SLSQP on the branch the real sheet
+#: starts from the previous one, which keeps the solver on the branch the real sheet
 #: follows and makes every solve a few iterations.
 MAX_STRAIN_STEP = 0.1
 
@@ -80,12 +80,24 @@ def single_threaded_blas():
 # --------------------------------------------------------------------------
 
 
+def _block_diagonal(blocks: list[np.ndarray]) -> np.ndarray:
+    """The square blocks on the diagonal of one matrix (numpy's, not scipy.linalg's,
+    whose import costs ~50 ms)."""
+    n = sum(b.shape[0] for b in blocks)
+    out = np.zeros((n, n))
+    k = 0
+    for b in blocks:
+        out[k : k + b.shape[0], k : k + b.shape[0]] = b
+        k += b.shape[0]
+    return out
+
+
 class _EnergyProblem:
-    """Scaled SLSQP problem for the equilibrium at one strain.
+    """Scaled SQP problem for the equilibrium at one strain.
 
     Variables are whitened angle changes ``z = C^T (theta - theta_0)`` with
     ``C C^T`` the (scaled) boundary stiffness matrix, so the boundary energy is
-    exactly ``|z|^2 / 2`` and SLSQP's initial identity Hessian is already the
+    exactly ``|z|^2 / 2`` and the solver's initial identity Hessian is already the
     dominant part of the true one. When the left end is an end edge, its chord
     is one more variable, ``v = (c_L - l_L) / X_span``: the halves then start at
     its corners ``(x_grip, y_axis +- c_L / 2)`` instead of at a fixed grip point.
@@ -108,11 +120,11 @@ class _EnergyProblem:
         weight = 2.0 if ref.symmetric else 1.0
         for half in self.halves:
             hmat = stiffness_matrix(half) * (weight * boundary_stiffness / self.scale_energy)
-            chol = linalg.cholesky(hmat, lower=True)
+            chol = np.linalg.cholesky(hmat)  # lower triangular
             chol_t.append(chol.T)
-            inv_t.append(linalg.solve_triangular(chol, np.eye(half.h.size), lower=True).T)
-        self.w = linalg.block_diag(*inv_t)  # theta - theta0 = W z
-        self.w_inv = linalg.block_diag(*chol_t)  # z = W^-1 (theta - theta0)
+            inv_t.append(np.linalg.solve(chol, np.eye(half.h.size)).T)
+        self.w = _block_diagonal(inv_t)  # theta - theta0 = W z
+        self.w_inv = _block_diagonal(chol_t)  # z = W^-1 (theta - theta0)
         self.theta0 = np.concatenate([h.theta0 for h in self.halves])
         self.n_z = self.w.shape[0]
         self.free_left = bool(ref.edges[0])
@@ -191,7 +203,7 @@ class _EnergyProblem:
 
         For ``c >= l`` the inextensible ribbon is straight; the constraint ``c <= l``
         keeps the solution there, and continuing ``U`` with the Euler-load slope
-        (instead of 0) keeps the objective C^1 for SLSQP's trial steps.
+        (instead of 0) keeps the objective C^1 for the solver's trial steps.
         """
         ell = self.ref.lengths
         c = np.maximum(chord, _MIN_CHORD_RATIO * ell)
@@ -204,7 +216,7 @@ class _EnergyProblem:
             du[buckled] = dub
         return u, du
 
-    # -- SLSQP callbacks ----------------------------------------------------
+    # -- solver callbacks ---------------------------------------------------
 
     def fun(self, x):
         _, chord, dchord, dchord_v, _ = self._eval(x)
@@ -277,17 +289,25 @@ class _EnergyProblem:
             z = np.append(z, (state[-1] - self.ref.lengths[0]) / self.scale_len)
         return z
 
-    def solve(self, x0: np.ndarray) -> np.ndarray:
-        """Solver variables of the equilibrium at the strain set, started from ``x0``.
+    def minimize(self, x0: np.ndarray) -> sqp.SqpResult:
+        """Our SQP solve from ``x0`` (no checks)."""
+        return sqp.minimize(
+            self.fun,
+            x0,
+            self.eq,
+            self.eq_jac,
+            self.ineq,
+            self.ineq_jac,
+            ftol=_SOLVER_FTOL,
+            maxiter=_SOLVER_MAXITER,
+        )
 
-        Raises
-        ------
-        ConvergenceError
-            If SLSQP stops without an equilibrium that meets the constraints.
-        DesignError
-            If the equilibrium has a ribbon whose ends touch (self-contact).
-        """
-        res = optimize.minimize(
+    def minimize_slsqp(self, x0: np.ndarray):
+        """scipy's SLSQP solve from ``x0`` (no checks): the fallback where
+        :meth:`minimize` stops short, imported only then (~0.15 s)."""
+        from scipy import optimize
+
+        return optimize.minimize(
             self.fun,
             x0,
             jac=True,
@@ -296,14 +316,32 @@ class _EnergyProblem:
                 {"type": "eq", "fun": self.eq, "jac": self.eq_jac},
                 {"type": "ineq", "fun": self.ineq, "jac": self.ineq_jac},
             ],
-            options={"ftol": _SLSQP_FTOL, "maxiter": _SLSQP_MAXITER},
+            options={"ftol": _SOLVER_FTOL, "maxiter": _SOLVER_MAXITER},
         )
+
+    def solve(self, x0: np.ndarray) -> np.ndarray:
+        """Solver variables of the equilibrium at the strain set, started from ``x0``.
+
+        Raises
+        ------
+        ConvergenceError
+            If the solver (and SLSQP after it) stops without an equilibrium that
+            meets the constraints.
+        DesignError
+            If the equilibrium has a ribbon whose ends touch (self-contact).
+        """
+        res = self.minimize(x0)
+        success, message = res.success, res.message
+        if not success:
+            slsqp = self.minimize_slsqp(x0)
+            res = slsqp
+            success, message = slsqp.success or slsqp.status == 8, slsqp.message
         x = self._polish(res.x)
         violation = max(np.max(np.abs(self.eq(x))), -min(0.0, np.min(self.ineq(x))))
-        if not res.success and not (res.status == 8 or violation < 1e-9):
+        if not success and not violation < 1e-9:
             raise ConvergenceError(
                 f"the energy model found no equilibrium at strain {self.strain:g} "
-                f"({res.message}); the strain may exceed what the sheet can reach "
+                f"({message}); the strain may exceed what the sheet can reach "
                 f"(its boundary is straight at about {self.ref.max_strain():.4g})"
             )
         if violation > 1e-7:
@@ -322,7 +360,7 @@ class _EnergyProblem:
     def _polish(self, x: np.ndarray) -> np.ndarray:
         """Gauss-Newton projection onto the equality and active chord constraints.
 
-        SLSQP meets constraints to its tolerance; two or three minimum-norm
+        The solver meets constraints to its tolerance; two or three minimum-norm
         corrections bring the grip distance and the taut ribbons' ``c = l`` to
         rounding level without moving the energy measurably.
         """

@@ -12,7 +12,6 @@ Units: mm, N*mm (energies), radians.
 from __future__ import annotations
 
 import numpy as np
-from scipy import optimize
 
 from kirigami_cli.errors import DesignError
 from kirigami_cli.mechanics.boundary import Reference, grip_gap, reach_hint
@@ -62,6 +61,8 @@ def kinematic(ref: Reference, strain: float, boundary_stiffness: float) -> Confi
             f"completely (it allows at most {kinematic_limit(ref):.4g}); use the energy model"
             + reach_hint(ref)
         )
+    from scipy import optimize  # here: ~0.15 s to import, and only this model needs it
+
     sy = 1.0 if strain == 0.0 else float(optimize.brentq(excess, 0.0, 1.0, xtol=1e-15))
 
     def mapped(p: np.ndarray) -> np.ndarray:

@@ -63,7 +63,7 @@ def _fixed_metadata() -> Iterator[None]:
 
 def _add_path(msp, path: CutPath, layer: str, aci: int) -> None:
     attribs = {"layer": layer, "color": aci}
-    pts = [(float(x), float(y)) for x, y in path.points]
+    pts = path.points.tolist()  # Python floats; ~10x faster than a loop over rows
     if not path.closed and len(pts) == 2:
         msp.add_line(pts[0], pts[1], dxfattribs=attribs)
     else:
