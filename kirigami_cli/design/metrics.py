@@ -255,8 +255,14 @@ def end_floor(
         return 0.0, (float("nan"),) * 3
     flat = t.copy()
     flat[strip, 2] = 0.0
-    d_target, i_target = _directed_hausdorff(t[strip], flat)
-    d_flat, i_flat = _directed_hausdorff(flat[strip], t)
+    # every strip point is |z| from its own flattened copy (and that from it), so
+    # its nearest point lies within max |z| of the strip in x: the rest of either
+    # set cannot change the result, and is left out (several times faster)
+    reach = float(np.max(np.abs(t[strip, 2])))
+    lo, hi = x_ends[0] + cap_lengths[0] + reach, x_ends[1] - cap_lengths[1] - reach
+    near = (t[:, 0] <= lo) | (t[:, 0] >= hi)
+    d_target, i_target = _directed_hausdorff(t[strip], flat[near])
+    d_flat, i_flat = _directed_hausdorff(flat[strip], t[near])
     at = t[strip][i_target] if d_target >= d_flat else flat[strip][i_flat]
     return max(d_target, d_flat), (float(at[0]), float(at[1]), float(at[2]))
 

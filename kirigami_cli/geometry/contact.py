@@ -177,16 +177,38 @@ def _touch(vertices, near_a, near_b, clearance):
     """
     best = None
     for ours, theirs in ((near_a, near_b), (near_b, near_a)):
-        got = _closest(vertices, _edge_points(vertices, ours, clearance), theirs, clearance)
+        edges = _edges_near(vertices, _edges(ours), theirs, clearance)
+        if edges.size == 0:
+            continue
+        got = _closest(vertices, _edge_points(vertices, edges, clearance), theirs, clearance)
         if got is not None and (best is None or got[0] < best[0]):
             best = got
     return best
 
 
-def _edge_points(vertices, faces, spacing):
-    """Points along the triangles' edges, no more than ``spacing`` apart, (p, 3)."""
-    e = _edges(faces)
-    p0, p1 = vertices[e[:, 0]], vertices[e[:, 1]]
+def _edges_near(vertices, edges, faces, clearance):
+    """The edges (e, 2) that may come within ``clearance`` of a triangle of ``faces``.
+
+    An edge whose midpoint is farther than its half length plus the clearance plus
+    a triangle's circumradius from every triangle centre keeps all its points
+    beyond the clearance of every triangle (and beyond :func:`_closest`'s search
+    radius): dropping it changes no result, and the edge points sampled fall
+    from thousands to those of the few edges that matter.
+    """
+    from scipy.spatial import cKDTree
+
+    p0, p1 = vertices[edges[:, 0]], vertices[edges[:, 1]]
+    half = 0.5 * np.linalg.norm(p1 - p0, axis=1)
+    tri = vertices[faces]
+    centre = tri.mean(axis=1)
+    radius = float(np.max(np.linalg.norm(tri - centre[:, None, :], axis=2)))
+    d, _ = cKDTree(centre).query(0.5 * (p0 + p1))
+    return edges[d <= half + clearance + radius * (1.0 + 1e-9)]
+
+
+def _edge_points(vertices, edges, spacing):
+    """Points along the edges (e, 2), no more than ``spacing`` apart, (p, 3)."""
+    p0, p1 = vertices[edges[:, 0]], vertices[edges[:, 1]]
     n = int(np.max(np.ceil(np.linalg.norm(p1 - p0, axis=1) / spacing))) + 1
     t = np.linspace(0.0, 1.0, n)
     return (p0[:, None, :] + t[None, :, None] * (p1 - p0)[:, None, :]).reshape(-1, 3)
@@ -274,9 +296,12 @@ def _near(vertices, faces, tree, reach):
 
 
 def _edges(faces: np.ndarray) -> np.ndarray:
-    """The triangles' edges, each once, as vertex pairs (e, 2)."""
-    e = np.concatenate([faces[:, [0, 1]], faces[:, [1, 2]], faces[:, [2, 0]]])
-    return np.unique(np.sort(e, axis=1), axis=0)
+    """The triangles' edges, each once, as vertex pairs (e, 2), in lexicographic order."""
+    e = np.sort(np.concatenate([faces[:, [0, 1]], faces[:, [1, 2]], faces[:, [2, 0]]]), axis=1)
+    # one integer per pair: a 1-D unique is many times faster than unique(axis=0)
+    base = int(e.max()) + 1
+    key = np.unique(e[:, 0] * base + e[:, 1])
+    return np.column_stack([key // base, key % base])
 
 
 def _point(p: np.ndarray) -> tuple[float, float, float]:
