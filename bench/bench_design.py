@@ -60,7 +60,7 @@ def main() -> None:
     t_fast = statistics.median(fast)
     print(f"bare import        : {1e3 * t_bare:8.1f} ms  ({BARE})")
     print(f"kirigami design    : {1e3 * t_design:8.1f} ms  (droplet, fresh process, verified)")
-    print(f"  ... --no-verify  : {1e3 * t_fast:8.1f} ms  (no forward model: no scipy.optimize)")
+    print(f"  ... --no-verify  : {1e3 * t_fast:8.1f} ms  (no forward model, no scipy.spatial)")
     print(f"ratio design/bare  : {t_design / t_bare:8.2f}   (aim: <= 1.5)")
     print(f"ratio no-verify    : {t_fast / t_bare:8.2f}")
 

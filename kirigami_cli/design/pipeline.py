@@ -282,7 +282,8 @@ def _run_method(target: Target, method: str, opts: Options):
     notes: list[str] = []
     if not opts.verify and method != "optimize":
         return mapping, build(mapping.outline), None, notes
-    # Imported only here: the forward model needs scipy.optimize, ~0.4 s to import.
+    # Imported only here: the forward model and the checks after it need scipy.spatial
+    # (~0.1 s to import), which --no-verify never loads.
     from kirigami_cli.design.verify import TargetShape, verify
     from kirigami_cli.geometry.outline import upper_half
 
