@@ -217,7 +217,7 @@ class DesignRun:
         InputError
             For a format not in :data:`~kirigami_cli.defaults.DESIGN_FORMATS`.
         """
-        from kirigami_cli.io.export import checksums, report_json
+        from kirigami_cli.io.export import report_listing
 
         chosen = tuple(dict.fromkeys(formats))
         out = cut_files(
@@ -228,9 +228,7 @@ class DesignRun:
             title=self.title(),
         )
         if "json" in chosen:
-            # The report comes last and lists its siblings: a mixed set is detectable.
-            report = dict(self.report(), outputs=checksums(out))
-            out[directory / f"{self.name}.json"] = report_json(report)
+            out[directory / f"{self.name}.json"] = report_listing(self.report(), out)
         return out
 
     def _with_tabs(self) -> str:

@@ -121,7 +121,7 @@ class KneeRun:
 
     def files(self, directory: Path, formats) -> dict[Path, str | bytes]:
         """NAME-knee-<deg>.{ply,obj,stl} per angle, NAME-knee.png, then NAME-knee.json."""
-        from kirigami_cli.io.export import checksums, report_json
+        from kirigami_cli.io.export import report_listing
         from kirigami_cli.io.export.knee import knee_png
         from kirigami_cli.io.export.mesh import mesh_texts
 
@@ -141,9 +141,7 @@ class KneeRun:
                 title=f"{self.name} on a knee bending {self._span()}, 3D model",
             )
         if "json" in formats:
-            out[directory / f"{self.name}-knee.json"] = report_json(
-                dict(self.report(), outputs=checksums(out))
-            )
+            out[directory / f"{self.name}-knee.json"] = report_listing(self.report(), out)
         return out
 
     def _span(self) -> str:

@@ -172,7 +172,7 @@ class PredictionRun:
 
     def files(self, directory: Path, formats: tuple[str, ...]) -> dict[Path, str | bytes]:
         """Rendered outputs by path: NAME-pred.{ply,obj,stl,png,json}, NAME-{front,top,side}.csv."""
-        from kirigami_cli.io.export import checksums, report_json
+        from kirigami_cli.io.export import report_listing
         from kirigami_cli.io.export.mesh import MESH_FORMATS, mesh_texts
         from kirigami_cli.io.export.prediction import prediction_png, profiles_csv
 
@@ -205,9 +205,7 @@ class PredictionRun:
                 ribbon_units=units,
             )
         if "json" in formats:
-            # last, listing its siblings: a mixed set of outputs is detectable
-            report = dict(self.report(), outputs=checksums(out))
-            out[directory / f"{stem}-pred.json"] = report_json(report)
+            out[directory / f"{stem}-pred.json"] = report_listing(self.report(), out)
         return out
 
     def summary(self) -> str:

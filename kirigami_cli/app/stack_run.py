@@ -126,7 +126,7 @@ class StackRun:
     def files(self, directory: Path, formats) -> dict[Path, str | bytes]:
         """Each layer's NAME-layerK.* (as :meth:`DesignRun.files`), the sheet of all
         layers NAME.{dxf,svg,png}, then the report NAME.json listing them all."""
-        from kirigami_cli.io.export import checksums, report_json
+        from kirigami_cli.io.export import report_listing
 
         chosen = tuple(dict.fromkeys(formats))
         out: dict[Path, str | bytes] = {}
@@ -140,9 +140,7 @@ class StackRun:
             title=f"{self.name}: {len(self.layers)} layers",
         )
         if "json" in chosen:
-            out[directory / f"{self.name}.json"] = report_json(
-                dict(self.report(), outputs=checksums(out))
-            )
+            out[directory / f"{self.name}.json"] = report_listing(self.report(), out)
         return out
 
     def summary(self) -> str:
@@ -261,7 +259,7 @@ class StackPrediction:
     def files(self, directory: Path, formats: tuple[str, ...]) -> dict[Path, str | bytes]:
         """Each layer's NAME-layerK-* (as :meth:`PredictionRun.files`), the stack's
         mesh NAME-pred.{ply,obj,stl} and picture NAME-pred.png, then NAME-pred.json."""
-        from kirigami_cli.io.export import checksums, report_json
+        from kirigami_cli.io.export import report_listing
         from kirigami_cli.io.export.mesh import mesh_texts
         from kirigami_cli.io.export.prediction import stack_png
 
@@ -284,9 +282,7 @@ class StackPrediction:
                 title=f"{self.name}: {len(self.layers)} layers stacked, {model} model",
             )
         if "json" in formats:
-            out[directory / f"{self.name}-pred.json"] = report_json(
-                dict(self.report(), outputs=checksums(out))
-            )
+            out[directory / f"{self.name}-pred.json"] = report_listing(self.report(), out)
         return out
 
     def summary(self) -> str:

@@ -177,17 +177,38 @@ def _touch(vertices, near_a, near_b, clearance):
     """
     best = None
     for ours, theirs in ((near_a, near_b), (near_b, near_a)):
-        edges = _edges_near(vertices, _edges(ours), theirs, clearance)
+        triangles = _Triangles.of(vertices, theirs)
+        edges = _edges_near(vertices, _edges(ours), triangles, clearance)
         if edges.size == 0:
             continue
-        got = _closest(vertices, _edge_points(vertices, edges, clearance), theirs, clearance)
+        got = _closest(_edge_points(vertices, edges, clearance), triangles, clearance)
         if got is not None and (best is None or got[0] < best[0]):
             best = got
     return best
 
 
-def _edges_near(vertices, edges, faces, clearance):
-    """The edges (e, 2) that may come within ``clearance`` of a triangle of ``faces``.
+@dataclass(frozen=True)
+class _Triangles:
+    """Triangles (f, 3, 3) with their centres (f, 3), the largest circumradius
+    (mm) and a KD-tree of the centres, built once for both steps of :func:`_touch`."""
+
+    corners: np.ndarray
+    centres: np.ndarray
+    radius: float
+    tree: object
+
+    @classmethod
+    def of(cls, vertices, faces):
+        from scipy.spatial import cKDTree
+
+        tri = vertices[faces]
+        centre = tri.mean(axis=1)
+        radius = float(np.max(np.linalg.norm(tri - centre[:, None, :], axis=2)))
+        return cls(tri, centre, radius, cKDTree(centre))
+
+
+def _edges_near(vertices, edges, triangles, clearance):
+    """The edges (e, 2) that may come within ``clearance`` of one of ``triangles``.
 
     An edge whose midpoint is farther than its half length plus the clearance plus
     a triangle's circumradius from every triangle centre keeps all its points
@@ -195,15 +216,10 @@ def _edges_near(vertices, edges, faces, clearance):
     radius): dropping it changes no result, and the edge points sampled fall
     from thousands to those of the few edges that matter.
     """
-    from scipy.spatial import cKDTree
-
     p0, p1 = vertices[edges[:, 0]], vertices[edges[:, 1]]
     half = 0.5 * np.linalg.norm(p1 - p0, axis=1)
-    tri = vertices[faces]
-    centre = tri.mean(axis=1)
-    radius = float(np.max(np.linalg.norm(tri - centre[:, None, :], axis=2)))
-    d, _ = cKDTree(centre).query(0.5 * (p0 + p1))
-    return edges[d <= half + clearance + radius * (1.0 + 1e-9)]
+    d, _ = triangles.tree.query(0.5 * (p0 + p1))
+    return edges[d <= half + clearance + triangles.radius * (1.0 + 1e-9)]
 
 
 def _edge_points(vertices, edges, spacing):
@@ -214,16 +230,12 @@ def _edge_points(vertices, edges, spacing):
     return (p0[:, None, :] + t[None, :, None] * (p1 - p0)[:, None, :]).reshape(-1, 3)
 
 
-def _closest(vertices, points, faces, clearance):
+def _closest(points, triangles, clearance):
     """(distance, midpoint) of the closest point-triangle pair within ``clearance``."""
-    from scipy.spatial import cKDTree
-
-    tri = vertices[faces]  # (f, 3, 3)
-    centre = tri.mean(axis=1)
-    radius = float(np.max(np.linalg.norm(tri - centre[:, None, :], axis=2)))
+    tri = triangles.corners
     # the nearest few triangles by centre: the closest one is among them
-    k = min(_CANDIDATES, len(faces))
-    dist, idx = cKDTree(centre).query(points, k=k, distance_upper_bound=clearance + radius)
+    k = min(_CANDIDATES, len(tri))
+    dist, idx = triangles.tree.query(points, k=k, distance_upper_bound=clearance + triangles.radius)
     dist, idx = dist.reshape(len(points), k), idx.reshape(len(points), k)
     near = np.isfinite(dist)
     if not np.any(near):

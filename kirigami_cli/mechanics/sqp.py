@@ -103,7 +103,6 @@ def minimize(
     f, g = fun(x)
     ce, ae = eq(x), eq_jac(x)
     ci, ai = ineq(x), ineq_jac(x)
-    m_e = ce.size
     active = np.flatnonzero(ci <= _FEASIBILITY_TOL)
     penalty = 0.0
     f_old = np.inf
@@ -127,7 +126,7 @@ def minimize(
         while alpha >= _MIN_STEP:
             trial = x + alpha * step
             if alpha == 1.0:
-                trial = _with_correction(trial, eq, eq_jac, ineq, ineq_jac, active, m_e)
+                trial = _with_correction(trial, eq, eq_jac, ineq, ineq_jac, active)
             f_t, g_t = fun(trial)
             ce_t, ci_t = eq(trial), ineq(trial)
             merit_t = f_t + penalty * _violation(ce_t, ci_t)
@@ -213,7 +212,7 @@ def _kkt(hess, g, rows, rhs, n):
     return sol[:n], sol[n:]
 
 
-def _with_correction(trial, eq, eq_jac, ineq, ineq_jac, active, m_e):
+def _with_correction(trial, eq, eq_jac, ineq, ineq_jac, active):
     """The full step plus a second-order correction: the minimum-norm move back
     onto the linearised constraints held (equalities, active inequalities)."""
     ce = eq(trial)

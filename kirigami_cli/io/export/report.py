@@ -99,3 +99,10 @@ def checksums(files: Mapping[pathlib.Path, str | bytes]) -> dict[str, str]:
         data = content.encode("utf-8") if isinstance(content, str) else bytes(content)
         out[pathlib.Path(path).name] = "sha256:" + hashlib.sha256(data).hexdigest()
     return out
+
+
+def report_listing(report: Mapping[str, Any], files: Mapping[pathlib.Path, str | bytes]) -> str:
+    """:func:`report_json` of ``report`` with ``outputs``, the :func:`checksums` of
+    ``files``: the report rendered last, listing its siblings, so that a mixed set
+    of outputs is detectable."""
+    return report_json(dict(report, outputs=checksums(files)))
