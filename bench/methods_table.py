@@ -7,7 +7,9 @@ Prints a Markdown table. Shape error: the prediction of the design's own
 precursor at its own eps_re against the target, by the energy model (default) or
 the 3D model (``--verify-model shell``; optimize then also corrects against it):
 the surface distance (the headline, % of length) and its parts, the backbone,
-outline and cross-section deviations (mm). Time: in-process design time of the
+outline and cross-section deviations (mm), and the end floor (% of length: the
+surface distance the sheet's flat solid ends alone would leave, were all else on
+the target; no design of these sheet rules gets below it). Time: in-process design time of the
 method, verification included, median of the repeats (default 3; 1 with the 3D
 model), and as a ratio to the affine method's in the same run. ``auto`` tries
 affine, local and optimize in turn, stops at the first within the default
@@ -39,9 +41,9 @@ def main() -> None:
     repeats = args.repeats or (3 if args.verify_model == "energy" else 1)
     print(
         "| target | method | eps_re | surface (mm, % of length) | backbone / outline / "
-        "cross-sections (mm) | time (s) | time / affine |"
+        "cross-sections (mm) | end floor (%) | time (s) | time / affine |"
     )
-    print("|---|---|---|---|---|---|---|")
+    print("|---|---|---|---|---|---|---|---|")
     for path in paths:
         target = load_document(path)
         if isinstance(target, PrecursorSpec | StackSpec):
@@ -55,16 +57,17 @@ def main() -> None:
                     d = make_design(target, Options(method=method, verify_model=args.verify_model))
                     times.append(time.perf_counter() - t0)
             except DesignError as exc:
-                print(f"| {path.stem} | {method} | refused: {str(exc)[:70]}... | | | | |")
+                print(f"| {path.stem} | {method} | refused: {str(exc)[:70]}... | | | | | |")
                 continue
             t = statistics.median(times)
             base = base or t
             e = d.verification.error
+            floor = 100.0 * d.verification.end_floor / d.verification.target.length
             label = method if method != "auto" else f"auto ({d.mapping.method})"
             print(
                 f"| {path.stem} | {label} | {d.mapping.eps_re:.4f} | {e.surface_max:.2f} "
                 f"({e.score:.2f} %) | {e.backbone_max:.2f} / {e.boundary_max:.2f} / "
-                f"{e.cross_section_max:.2f} | {t:.3f} | {t / base:.1f} |",
+                f"{e.cross_section_max:.2f} | {floor:.2f} | {t:.3f} | {t / base:.1f} |",
                 flush=True,
             )
 
