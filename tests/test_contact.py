@@ -24,6 +24,7 @@ from kirigami_cli.errors import DesignError
 from kirigami_cli.geometry.contact import (
     Contact,
     clearance,
+    closest_between_segments,
     closest_on_triangles,
     describe_contacts,
     ribbon_contacts,
@@ -154,3 +155,43 @@ def test_closest_points_on_triangles_beat_every_point_of_a_dense_sampling(seed):
     coef, *_ = np.linalg.lstsq(m, q - tri[0], rcond=None)
     assert np.allclose(m @ coef + tri[0], q, atol=1e-9)
     assert coef.min() >= -1e-9 and coef.sum() <= 1 + 1e-9
+
+
+@settings(max_examples=40, deadline=None, derandomize=True)
+@given(seed=st.integers(0, 2**32 - 1), parallel=st.booleans())
+def test_closest_points_between_segments_beat_a_dense_sampling(seed, parallel):
+    """Against brute force over 2001 x 2001 points of the two segments (parallel
+    ones too): never farther than the best pair, and on both segments."""
+    rng = np.random.default_rng(seed)
+    p1, q1, p2 = rng.normal(size=(3, 3))
+    q2 = p2 + (q1 - p1) * rng.uniform(-2.0, 2.0) if parallel else rng.normal(size=3)
+    c1, c2 = closest_between_segments(p1[None], q1[None], p2[None], q2[None])
+    t = np.linspace(0.0, 1.0, 2001)[:, None]
+    a, b = p1 + t * (q1 - p1), p2 + t * (q2 - p2)
+    brute = min(
+        np.min(np.linalg.norm(a[:, None] - b[None, k : k + 200], axis=2))
+        for k in range(0, 2001, 200)
+    )
+    assert np.linalg.norm(c1[0] - c2[0]) <= brute + 1e-12
+    for c, p, q in ((c1[0], p1, q1), (c2[0], p2, q2)):
+        s = np.dot(c - p, q - p) / np.dot(q - p, q - p)
+        assert -1e-12 <= s <= 1 + 1e-12
+        assert np.allclose(p + s * (q - p), c, atol=1e-9)
+
+
+def test_edges_crossing_at_a_distance_give_the_exact_gap():
+    """Two triangles whose closest points lie inside an edge of each (skew edges
+    0.0373 apart, off every vertex): the gap is that distance exactly. Points
+    sampled along the edges a clearance apart (as this check did before) found
+    0.0532."""
+    g = 0.0373
+    vertices = np.array(
+        [
+            [-1.03, 0.0, 0.0], [1.3, 0.0, 0.0], [0.1, -1.0, -1.0],  # z = y, y <= 0
+            [0.0, -0.73, g], [0.0, 1.1, g], [-1.0, 0.2, g + 1.0],  # z = g - x, x <= 0
+        ]
+    )  # fmt: skip
+    (c,) = ribbon_contacts(vertices, np.array([[0, 1, 2], [3, 4, 5]]), np.array([0, 1]), 0.1)
+    assert not c.crossing
+    assert c.gap == pytest.approx(g, abs=1e-12)
+    assert c.point == pytest.approx((0.0, 0.0, 0.5 * g), abs=1e-12)

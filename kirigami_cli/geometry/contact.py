@@ -6,7 +6,8 @@ their neighbours, or a ribbon snapped sideways). This module finds it after the
 fact, on the ribbons' mid-surfaces as triangle meshes: two ribbons are in
 contact where their mid-surfaces cross (an edge of one pierces a triangle of
 the other) or come closer than a clearance (the sheet's thickness: closer than
-that, the material overlaps). Pure geometry: numpy and scipy only (scipy.spatial
+that, the material overlaps), the gap measured exactly (corner against face,
+edge against edge). Pure geometry: numpy and scipy only (scipy.spatial
 imported where used: a design without a forward check does not load it). Units: mm.
 """
 
@@ -28,9 +29,6 @@ __all__ = [
 #: Ribbons this far apart in index are checked against each other: a ribbon
 #: tilted past its neighbour reaches the next one only after crossing it.
 REACH = 2
-
-#: Triangles (nearest by centre) each point is measured against exactly.
-_CANDIDATES = 8
 
 
 @dataclass(frozen=True)
@@ -170,85 +168,99 @@ def _touch(vertices, near_a, near_b, clearance):
     """(gap, point) where two ribbons' nearby triangles come closer than
     ``clearance``, or None.
 
-    The closest pair of two triangles that do not cross is a corner or an edge
-    point of one against the other's face: points along each one's edges (the
-    clearance apart) are measured exactly against the other's triangles, so the
-    gap is found to within a small fraction of the clearance.
+    Two triangles that do not cross are closest at a corner of one against the
+    other's face, or at an edge of one against an edge of the other: both are
+    measured exactly, so the gap is exact (not sampled).
     """
-    best = None
-    for ours, theirs in ((near_a, near_b), (near_b, near_a)):
-        triangles = _Triangles.of(vertices, theirs)
-        edges = _edges_near(vertices, _edges(ours), triangles, clearance)
-        if edges.size == 0:
-            continue
-        got = _closest(_edge_points(vertices, edges, clearance), triangles, clearance)
-        if got is not None and (best is None or got[0] < best[0]):
-            best = got
-    return best
-
-
-@dataclass(frozen=True)
-class _Triangles:
-    """Triangles (f, 3, 3) with their centres (f, 3), the largest circumradius
-    (mm) and a KD-tree of the centres, built once for both steps of :func:`_touch`."""
-
-    corners: np.ndarray
-    centres: np.ndarray
-    radius: float
-    tree: object
-
-    @classmethod
-    def of(cls, vertices, faces):
-        from scipy.spatial import cKDTree
-
-        tri = vertices[faces]
-        centre = tri.mean(axis=1)
-        radius = float(np.max(np.linalg.norm(tri - centre[:, None, :], axis=2)))
-        return cls(tri, centre, radius, cKDTree(centre))
-
-
-def _edges_near(vertices, edges, triangles, clearance):
-    """The edges (e, 2) that may come within ``clearance`` of one of ``triangles``.
-
-    An edge whose midpoint is farther than its half length plus the clearance plus
-    a triangle's circumradius from every triangle centre keeps all its points
-    beyond the clearance of every triangle (and beyond :func:`_closest`'s search
-    radius): dropping it changes no result, and the edge points sampled fall
-    from thousands to those of the few edges that matter.
-    """
-    p0, p1 = vertices[edges[:, 0]], vertices[edges[:, 1]]
-    half = 0.5 * np.linalg.norm(p1 - p0, axis=1)
-    d, _ = triangles.tree.query(0.5 * (p0 + p1))
-    return edges[d <= half + clearance + triangles.radius * (1.0 + 1e-9)]
-
-
-def _edge_points(vertices, edges, spacing):
-    """Points along the edges (e, 2), no more than ``spacing`` apart, (p, 3)."""
-    p0, p1 = vertices[edges[:, 0]], vertices[edges[:, 1]]
-    n = int(np.max(np.ceil(np.linalg.norm(p1 - p0, axis=1) / spacing))) + 1
-    t = np.linspace(0.0, 1.0, n)
-    return (p0[:, None, :] + t[None, :, None] * (p1 - p0)[:, None, :]).reshape(-1, 3)
-
-
-def _closest(points, triangles, clearance):
-    """(distance, midpoint) of the closest point-triangle pair within ``clearance``."""
-    tri = triangles.corners
-    # the nearest few triangles by centre: the closest one is among them
-    k = min(_CANDIDATES, len(tri))
-    dist, idx = triangles.tree.query(points, k=k, distance_upper_bound=clearance + triangles.radius)
-    dist, idx = dist.reshape(len(points), k), idx.reshape(len(points), k)
-    near = np.isfinite(dist)
-    if not np.any(near):
+    candidates = [
+        _corner_to_face(vertices, ours, theirs, clearance)
+        for ours, theirs in ((near_a, near_b), (near_b, near_a))
+    ]
+    candidates.append(_edge_to_edge(vertices, _edges(near_a), _edges(near_b), clearance))
+    found = [c for c in candidates if c is not None]
+    if not found:
         return None
-    which = np.nonzero(near)[0]
-    cand = idx[near]
-    p = points[which]
-    q = closest_on_triangles(p, tri[cand, 0], tri[cand, 1], tri[cand, 2])
+    d = np.array([c[0] for c in found])
+    at = np.array([c[1] for c in found])
+    i = _first_of_ties(d, at)
+    return float(d[i]), at[i]
+
+
+def _pairs_within(a: np.ndarray, b: np.ndarray, radius: float) -> tuple[np.ndarray, np.ndarray]:
+    """Index pairs (i, j) with ``|a_i - b_j| <= radius``, points (n, 3) and (m, 3)."""
+    from scipy.spatial import cKDTree
+
+    pairs = cKDTree(a).sparse_distance_matrix(cKDTree(b), radius, output_type="ndarray")
+    return pairs["i"].astype(np.int64), pairs["j"].astype(np.int64)
+
+
+def _corner_to_face(vertices, ours, theirs, clearance):
+    """(distance, midpoint) of the closest corner of ``ours`` to a triangle of
+    ``theirs`` within ``clearance``, or None."""
+    points = vertices[np.unique(ours)]
+    tri = vertices[theirs]  # (f, 3, 3)
+    centre = tri.mean(axis=1)
+    radius = float(np.max(np.linalg.norm(tri - centre[:, None, :], axis=2)))
+    # every triangle within the clearance has its centre within this of the point
+    i, j = _pairs_within(points, centre, (clearance + radius) * (1.0 + 1e-9))
+    if i.size == 0:
+        return None
+    p = points[i]
+    q = closest_on_triangles(p, tri[j, 0], tri[j, 1], tri[j, 2])
+    return _closest_pair(p, q, clearance)
+
+
+def _edge_to_edge(vertices, edges_a, edges_b, clearance):
+    """(distance, midpoint) of the closest pair of edges, one from each set,
+    within ``clearance``, or None."""
+    a0, a1 = vertices[edges_a[:, 0]], vertices[edges_a[:, 1]]
+    b0, b1 = vertices[edges_b[:, 0]], vertices[edges_b[:, 1]]
+    half = 0.5 * max(
+        float(np.max(np.linalg.norm(a1 - a0, axis=1))),
+        float(np.max(np.linalg.norm(b1 - b0, axis=1))),
+    )
+    i, j = _pairs_within(0.5 * (a0 + a1), 0.5 * (b0 + b1), (2.0 * half + clearance) * (1.0 + 1e-9))
+    if i.size == 0:
+        return None
+    p, q = closest_between_segments(a0[i], a1[i], b0[j], b1[j])
+    return _closest_pair(p, q, clearance)
+
+
+def _closest_pair(p, q, clearance):
+    """(distance, midpoint) of the closest of the point pairs ``p``, ``q`` (n, 3)
+    if closer than ``clearance``, else None."""
     d = np.linalg.norm(p - q, axis=1)
-    i = _first_of_ties(d, 0.5 * (p + q))
+    mid = 0.5 * (p + q)
+    i = _first_of_ties(d, mid)
     if d[i] >= clearance:
         return None
-    return float(d[i]), 0.5 * (p[i] + q[i])
+    return float(d[i]), mid[i]
+
+
+def closest_between_segments(p1, q1, p2, q2):
+    """Closest points of the segments ``p1 q1`` and ``p2 q2``, all (n, 3), segments
+    of non-zero length (Ericson, Real-Time Collision Detection, 5.1.9).
+
+    Returns
+    -------
+    c1, c2 : ndarray, shape (n, 3)
+        The closest point on the first and on the second segment.
+    """
+    dot = lambda u, v: np.einsum("nk,nk->n", u, v)  # noqa: E731
+    d1, d2, r = q1 - p1, q2 - p2, p1 - p2
+    a, e, f = dot(d1, d1), dot(d2, d2), dot(d2, r)
+    c, b = dot(d1, r), dot(d1, d2)
+    denom = a * e - b * b
+    # parallel segments (denom ~ 0): any s; take s = 0 and clamp t from it
+    parallel = denom <= 1e-12 * a * e
+    with np.errstate(divide="ignore", invalid="ignore"):
+        s = np.where(parallel, 0.0, np.clip((b * f - c * e) / denom, 0.0, 1.0))
+    t = (b * s + f) / e
+    below, above = t < 0.0, t > 1.0
+    s = np.where(below, np.clip(-c / a, 0.0, 1.0), s)
+    s = np.where(above, np.clip((b - c) / a, 0.0, 1.0), s)
+    t = np.clip(t, 0.0, 1.0)
+    return p1 + s[:, None] * d1, p2 + t[:, None] * d2
 
 
 def _first_of_ties(d: np.ndarray, at: np.ndarray) -> int:
@@ -327,8 +339,6 @@ def _crossing(vertices, edges_of, triangles):
     Only edge-triangle pairs whose bounding spheres meet are tested: the rest
     cannot cross.
     """
-    from scipy.spatial import cKDTree
-
     e = _edges(edges_of)
     p0, p1 = vertices[e[:, 0]], vertices[e[:, 1]]
     tri = vertices[triangles]  # (n, 3, 3)
@@ -336,13 +346,11 @@ def _crossing(vertices, edges_of, triangles):
     reach = 0.5 * np.max(np.linalg.norm(p1 - p0, axis=1)) + np.max(
         np.linalg.norm(tri - centre[:, None, :], axis=2)
     )
-    pairs = cKDTree(mid).sparse_distance_matrix(
-        cKDTree(centre), reach * (1.0 + 1e-9), output_type="ndarray"
-    )
-    if pairs.size == 0:
+    i, j = _pairs_within(mid, centre, reach * (1.0 + 1e-9))
+    if i.size == 0:
         return None
-    order = np.lexsort((pairs["j"], pairs["i"]))  # the first edge, then triangle
-    i, j = pairs["i"][order], pairs["j"][order]
+    order = np.lexsort((j, i))  # the first edge, then triangle
+    i, j = i[order], j[order]
     d, start = p1[i] - p0[i], p0[i]
     t0, e1, e2 = tri[j, 0], tri[j, 1] - tri[j, 0], tri[j, 2] - tri[j, 0]
     dot = lambda u, v: np.einsum("nk,nk->n", u, v)  # noqa: E731
