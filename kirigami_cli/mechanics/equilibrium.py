@@ -333,9 +333,9 @@ class _EnergyProblem:
         res = self.minimize(x0)
         success, message = res.success, res.message
         if not success:
-            slsqp = self.minimize_slsqp(x0)
-            res = slsqp
-            success, message = slsqp.success or slsqp.status == 8, slsqp.message
+            res = self.minimize_slsqp(x0)
+            # status 8 (no descent direction): accepted if the constraints hold
+            success, message = res.success or res.status == 8, res.message
         x = self._polish(res.x)
         violation = max(np.max(np.abs(self.eq(x))), -min(0.0, np.min(self.ineq(x))))
         if not success and not violation < 1e-9:
