@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field, replace
+from functools import cached_property
 
 import numpy as np
 import shapely
@@ -142,11 +143,12 @@ class Precursor:
         half_cut = 0.5 * self.cut_width
         return min(xs) - half_cut - x_min, x_max - max(xs) - half_cut
 
-    @property
+    @cached_property
     def ribbons(self) -> tuple[Ribbon, ...]:
         """The discrete ribbons between consecutive slits (of one unit, unit by
         unit, where units are stacked), attached where their centre line meets
-        the inner edge of the boundary band (the unit's own band)."""
+        the inner edge of the boundary band (the unit's own band). Computed once
+        per sheet (a frozen dataclass: the fields it comes from never change)."""
         families = (
             [(0, self.polygon, self.slits)]
             if not self.stacked
