@@ -195,3 +195,15 @@ def test_edges_crossing_at_a_distance_give_the_exact_gap():
     assert not c.crossing
     assert c.gap == pytest.approx(g, abs=1e-12)
     assert c.point == pytest.approx((0.0, 0.0, 0.5 * g), abs=1e-12)
+
+
+def test_a_tie_is_reported_at_its_highest_y_whatever_the_rounding():
+    """Parallel strips are equally close all along their length (and a symmetric
+    sheet has mirror pairs): the point reported is the tie's highest in y, so that
+    rounding, which differs between BLAS kernels, does not choose it."""
+    a, b = strip(0.0, 0.0), strip(1.55, 0.0)
+    for shift in (0.0, 1e-13):  # a rounding-level nudge of one strip
+        vb = b[0] + [0.0, 0.0, shift]
+        (c,) = ribbon_contacts(*sheet(a, (vb, b[1])), clearance=0.127)
+        assert c.gap == pytest.approx(0.05, abs=1e-9)
+        assert c.point[1] == pytest.approx(10.0, abs=1e-9)  # the strips run y = 0..10
