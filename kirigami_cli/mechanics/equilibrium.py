@@ -22,9 +22,10 @@ from __future__ import annotations
 
 import contextlib
 import math
+import sys
 
 import numpy as np
-from threadpoolctl import threadpool_limits
+from threadpoolctl import ThreadpoolController
 
 from kirigami_cli.errors import ConvergenceError, DesignError
 from kirigami_cli.mechanics import ribbon_energy, sqp
@@ -71,8 +72,24 @@ def single_threaded_blas():
     thread start-up and spin-waiting cost more than the arithmetic: on a loaded
     2-core machine a sweep ran 10-50x slower threaded.
     """
-    with threadpool_limits(limits=1, user_api="blas"):
+    with _blas_controller().limit(limits=1, user_api="blas"):
         yield
+
+
+_controller: tuple[int, ThreadpoolController] | None = None
+
+
+def _blas_controller() -> ThreadpoolController:
+    """The loaded thread pools, found once per set of imported modules.
+
+    Finding them scans every loaded library (~1 ms, which an optimize run paid
+    ~600 times); a library comes with an import, so the scan is redone only after
+    one (scipy's SLSQP fallback brings its own BLAS).
+    """
+    global _controller
+    if _controller is None or _controller[0] != len(sys.modules):
+        _controller = (len(sys.modules), ThreadpoolController())
+    return _controller[1]
 
 
 # --------------------------------------------------------------------------
