@@ -331,16 +331,68 @@ def test_optimize_never_returns_a_sheet_farther_from_the_target_than_its_start(
 def test_the_report_notes_say_what_the_search_and_the_correction_did(corrected):
     result, _ = corrected
     notes = refine_module.refine_notes(result, "kinematic")
-    energy, accurate = result.history[:-2], result.history[-2:]
+    energy, accurate = result.history[:2], result.history[2:]
     assert notes[0].startswith(f"refined in {result.evaluations} energy-model solves: ") or (
         notes[0].startswith(f"searched {result.evaluations} energy-model solves")
     )
     assert f"{energy[0]:.2f}" in notes[0]
-    kept = "kept" if result.verification.error.score == accurate[1] else "not kept"
+    # the kinematic stand-in's first correction is no better: one round
+    assert len(accurate) == 2 and result.verification.error.score == accurate[0]
     assert notes[1] == (
-        "corrected against the kinematic model (defect correction, 2 solves): surface "
-        f"distance {accurate[0]:.2f} -> {accurate[1]:.2f} % of length in that model, {kept}"
+        "corrected against the kinematic model (defect correction, 1 round, 2 solves): "
+        f"surface distance {accurate[0]:.2f} -> {accurate[1]:.2f} % of length in that "
+        "model; none better: kept the uncorrected sheet"
     )
+
+
+def _corrected_less_stretched(setup):
+    """Refined and corrected against a stand-in that predicts the sheet as if
+    stretched 10 % less: a smooth defect, which a first round corrects and a second
+    does not. Returns the result and the stand-in's (precursor, eps) calls."""
+    shape, mp, build, kwargs = setup
+    calls = []
+
+    def less_stretched(precursor, eps):
+        calls.append((precursor, eps))
+        return verify(shape, precursor, 0.9 * eps, **kwargs)
+
+    result = refine(
+        shape,
+        mp.outline,
+        mp.eps_re,
+        build,
+        **CORRECTED_BUDGET,
+        **kwargs,
+        correct_with=less_stretched,
+    )
+    return result, calls
+
+
+def test_correction_rounds_go_on_from_the_kept_sheet_until_one_does_not_improve(setup):
+    assert refine_module.CORRECTION_ROUNDS >= 2
+    result, calls = _corrected_less_stretched(setup)
+    accurate = result.history[2:]
+    assert result.accurate_evaluations == len(calls) == len(accurate) == 3
+    # round 1 improved and was kept; round 2, from it, did not and stopped the loop
+    assert accurate[1] < accurate[0] and not accurate[2] < accurate[1]
+    assert result.verification.error.score == accurate[1]
+    assert result.precursor is calls[1][0]
+    outlines = [c[0].outline for c in calls]
+    assert not np.array_equal(outlines[2], outlines[1])
+    assert not np.array_equal(outlines[1], outlines[0])
+    notes = refine_module.refine_notes(result, "test")
+    assert notes[1] == (
+        "corrected against the test model (defect correction, 2 rounds, 3 solves): "
+        "surface distance " + " -> ".join(f"{h:.2f}" for h in accurate) + " % of length "
+        "in that model; kept round 1's sheet"
+    )
+
+
+def test_correction_rounds_stop_at_their_limit(setup, monkeypatch):
+    monkeypatch.setattr(refine_module, "CORRECTION_ROUNDS", 1)
+    result, calls = _corrected_less_stretched(setup)
+    assert len(calls) == result.accurate_evaluations == 2
+    assert result.precursor is calls[1][0]  # the one round improved, and is kept
 
 
 def test_the_search_reports_the_solves_it_has_spent(setup, run):

@@ -26,17 +26,19 @@ The search is judged by the headline error, the surface distance
 if its surface distance is lower than the start's and its outline error not
 higher; otherwise the start is returned.
 
-Given a more accurate model (the 3D one), one round of defect correction follows:
-the accurate model's deviation at the energy optimum minus the energy model's is
+Given a more accurate model (the 3D one), rounds of defect correction follow: the
+accurate model's deviation at the energy optimum minus the energy model's is
 added to the residual, the energy-model search runs again from the optimum, and
-the accurate model checks the result, which is kept only if it is better there.
-Each search costs energy-model solves (a few ms); the correction two solves of
-the accurate model (seconds to minutes).
+the accurate model checks the result, which is kept only if it is better there;
+from a kept sheet the next round corrects again with the defect measured there,
+up to ``CORRECTION_ROUNDS``, stopping at the first round that does not improve.
+Each search costs energy-model solves (a few ms); each round one solve of the
+accurate model (seconds to minutes), the energy optimum's check one more.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
@@ -52,8 +54,12 @@ from kirigami_cli.tolerances import IMPROVEMENT_RTOL
 #: so the trust region shrinks away from it.
 _FAILED = 1e3
 
-#: Whether the correction round may change the strain as well as the outline.
+#: Whether the correction rounds may change the strain as well as the outline.
 CORRECT_STRAIN = False
+
+#: Rounds of defect correction at most (each one solve of the accurate model);
+#: they stop at the first that does not improve on the last kept sheet.
+CORRECTION_ROUNDS = 3
 
 #: Offsets of the slit grid tried, evenly over one pitch (the centred one included).
 GRID_OFFSETS = 9
@@ -74,7 +80,7 @@ class Refinement:
     history : tuple of float
         Surface distance (% of length): the start, then the result, in the
         energy model; with a correction, then the accurate model's at the energy
-        optimum and at the corrected sheet.
+        optimum and at each round's corrected sheet.
     evaluations : int
         Energy-model solves spent.
     accurate_evaluations : int
@@ -128,8 +134,8 @@ def refine(
         ``GRID_OFFSETS - 1`` more, the start one; a correction round as many again).
     correct_with : callable, optional
         ``correct_with(precursor, eps) -> Verification`` by a more accurate model
-        (the 3D one): the energy-model optimum is then corrected against it by one
-        round of defect correction, and the verification returned is that model's.
+        (the 3D one): the energy-model optimum is then corrected against it by
+        rounds of defect correction, and the verification returned is that model's.
 
     Raises
     ------
@@ -277,19 +283,31 @@ def refine(
     # the target minus the energy model's, at the energy optimum, is what the energy
     # model gets wrong about this sheet. Search again with it added to the residual,
     # so the energy model aims where the accurate one says the sheet will land; keep
-    # the new sheet only if the accurate model finds it better.
+    # the new sheet only if the accurate model finds it better, and correct again
+    # from it (the defect changes with the sheet) while it keeps improving.
     progress.report("optimize: checking with the accurate model")
     accurate = correct_with(pre, eps)
     history = (*history, accurate.error.score)
-    defect = deviation(accurate) - deviation(check)
-    corrected = candidate(search(p_best, defect, vary_strain=CORRECT_STRAIN))
-    if corrected is None:
-        return Refinement(pre, eps, accurate, history, evaluations[0], 1)
-    check_corrected = correct_with(corrected[0], corrected[1])
-    history = (*history, check_corrected.error.score)
-    if better(check_corrected, accurate):
-        return Refinement(corrected[0], corrected[1], check_corrected, history, evaluations[0], 2)
-    return Refinement(pre, eps, accurate, history, evaluations[0], 2)
+    kept = Refinement(pre, eps, accurate, history, evaluations[0], 1)
+    p_at, energy_at = p_best, check
+    for _ in range(CORRECTION_ROUNDS):
+        defect = deviation(kept.verification) - deviation(energy_at)
+        p_next = search(p_at, defect, vary_strain=CORRECT_STRAIN)
+        corrected = candidate(p_next)
+        if corrected is None:
+            break
+        progress.report("optimize: checking the correction with the accurate model")
+        check_corrected = correct_with(corrected[0], corrected[1])
+        history = (*history, check_corrected.error.score)
+        solves = kept.accurate_evaluations + 1
+        if not better(check_corrected, kept.verification):
+            kept = replace(kept, history=history, accurate_evaluations=solves)
+            break
+        kept = Refinement(
+            corrected[0], corrected[1], check_corrected, history, evaluations[0], solves
+        )
+        p_at, energy_at = p_next, corrected[2]
+    return replace(kept, evaluations=evaluations[0])
 
 
 def refine_notes(result, verify_model: str) -> list[str]:
@@ -312,12 +330,15 @@ def refine_notes(result, verify_model: str) -> list[str]:
             f"{searched[0]:.2f} % of length): kept it"
         ]
     accurate = history[len(searched) :]
-    if len(accurate) == 2:
-        kept = "kept" if result.verification.error.score == accurate[1] else "not kept"
+    if len(accurate) > 1:
+        rounds = len(accurate) - 1
+        kept = [i for i, h in enumerate(accurate) if h == result.verification.error.score][-1]
+        which = f"kept round {kept}'s sheet" if kept else "none better: kept the uncorrected sheet"
         notes.append(
-            f"corrected against the {verify_model} model (defect correction, 2 solves): "
-            f"surface distance {accurate[0]:.2f} -> {accurate[1]:.2f} % of length in "
-            f"that model, {kept}"
+            f"corrected against the {verify_model} model (defect correction, {rounds} "
+            f"round{'s' if rounds > 1 else ''}, {len(accurate)} solves): surface distance "
+            + " -> ".join(f"{h:.2f}" for h in accurate)
+            + f" % of length in that model; {which}"
         )
     elif len(accurate) == 1:
         notes.append(
