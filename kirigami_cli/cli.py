@@ -275,6 +275,17 @@ _SHEET_KEYS = (
     help="Model of the check: planar (energy) or the 3D model of the whole sheet (shell, "
     "slower; its peak strain over ribbons and band is then the material check's).",
 )
+@click.option(
+    "--grip",
+    type=click.Choice(defaults.GRIPS),
+    help="With --verify-model shell: how the 3D model holds the sheet, as predict's "
+    f"--grip [default: {defaults.GRIP}].",
+)
+@click.option(
+    "--grip-size",
+    type=float,
+    help="With --verify-model shell: the size of that hold, as predict's --grip-size (mm).",
+)
 @click.option("-q", "--quiet", is_flag=True, help="Print nothing on success.")
 def design(target, output_dir, formats, preview, no_verify, quiet, **options):
     """Design the flat precursor of TARGET (a .toml file) and write its cut files.

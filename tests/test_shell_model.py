@@ -7,6 +7,7 @@ the Fig. 1 sheets are run by ``make validate`` (bench/shell_validation.py).
 from __future__ import annotations
 
 import json
+import re
 
 import numpy as np
 import pytest
@@ -235,3 +236,66 @@ def test_the_material_check_takes_the_3d_peak_over_ribbons_and_band(dome):
         assert bending.ribbon == -1 and bending.place.startswith("in the boundary band")
     else:
         assert bending.place.startswith(f"in ribbon {bending.ribbon}")
+
+
+def test_the_3d_check_holds_the_sheet_as_asked():
+    from kirigami_cli.design.inverse import affine_mapping
+    from kirigami_cli.design.verify import TargetShape, verify
+    from kirigami_cli.geometry.outline import upper_half
+    from kirigami_cli.io.target_file import load_target
+
+    mp = affine_mapping(load_target(DESIGNS / "droplet.toml"))
+    shape = TargetShape(mp.backbone, upper_half(mp.boundary), mp.m)
+    held = {
+        grip: verify(shape, small_circle(), 0.2, model="shell", grip=grip, **PET)
+        for grip in ("point", "jaw")
+    }
+    point, jaw = held["point"].as_dict(), held["jaw"].as_dict()
+    assert point["grip"] == "point" and point["grip_size_mm"] == 0.75
+    assert jaw["grip"] == "jaw" and jaw["grip_size_mm"] == 1.5
+    # jaws keep the ends in the grip plane: the sheet takes another shape
+    lift = {g: v.prediction.lift_min for g, v in held.items()}
+    assert lift["jaw"] != pytest.approx(lift["point"], rel=1e-3)
+    planar = verify(shape, small_circle(), 0.2, **PET).as_dict()
+    assert "grip" not in planar  # the planar models' grips are fixed
+
+
+def test_a_design_passes_its_grip_to_the_3d_check(monkeypatch):
+    """The options reach the check (here answered by the energy model, in a second)."""
+    from kirigami_cli.app.design_run import design_options, run_design
+    from kirigami_cli.design import verify as verify_module
+
+    seen = []
+    plain = verify_module.verify
+
+    def recording(*args, model="energy", grip="point", grip_size=None, **kwargs):
+        seen.append((model, grip, grip_size))
+        return plain(*args, **kwargs)
+
+    monkeypatch.setattr(verify_module, "verify", recording)
+    opts = design_options(verify_model="shell", grip="jaw", grip_size=2.5)
+    run_design(DESIGNS / "droplet.toml", opts)
+    assert seen == [("shell", "jaw", 2.5)]
+
+
+@pytest.mark.parametrize(
+    ("args", "message"),
+    [
+        (
+            ["--grip", "jaw"],
+            r"--grip: only applies to the 3D model's check \(--verify-model shell\)$",
+        ),
+        (
+            ["--grip-size", "2", "--verify-model", "shell", "--no-verify"],
+            r"--grip-size: only applies to the 3D model's check",
+        ),
+        (["--grip-size", "-2", "--verify-model", "shell"], r"--grip-size: must be > 0, not -2$"),
+        (["--grip", "vice", "--verify-model", "shell"], r"'--grip': 'vice' is not one of 'point'"),
+    ],
+)
+def test_a_grip_without_the_3d_check_is_refused(cli, tmp_path, args, message):
+    out = cli("design", DESIGNS / "droplet.toml", *args, "-o", tmp_path)
+    assert out.code == 2
+    (line,) = out.stderr.strip().splitlines()
+    assert re.search(message, line), line
+    assert list(tmp_path.iterdir()) == []

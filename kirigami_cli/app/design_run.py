@@ -15,6 +15,8 @@ from pathlib import Path
 from kirigami_cli.defaults import (
     BOUNDARY_SAMPLES,
     DESIGN_FORMATS,
+    GRIP,
+    GRIPS,
     KERF,
     MAX_ERROR,
     METHOD,
@@ -33,12 +35,14 @@ from kirigami_cli.design.flat_sheet import make_precursor_design
 from kirigami_cli.design.grips import GripDistances, grip_distances
 from kirigami_cli.design.pipeline import Design, Options, make_design
 from kirigami_cli.design.target import PrecursorSpec, StackSpec, Target
+from kirigami_cli.errors import InputError
 from kirigami_cli.geometry.layout import CutLayout, layout_from_precursor
 from kirigami_cli.limits import (
     MAX_BOUNDARY_SAMPLES,
     MAX_KERF,
     MAX_MAX_ERROR,
     MAX_REFERENCE_SQUARE,
+    MAX_SIZE,
     MAX_STROKE_WIDTH,
     MAX_TOLERANCE,
     MIN_BOUNDARY_SAMPLES,
@@ -62,6 +66,9 @@ class DesignOptions:
         Boundary segments per half of the forward model.
     verify_model : str
         ``energy`` or ``shell``: the model of the final check.
+    grip, grip_size : str, float or None
+        How the 3D model's check holds the sheet, and the size of that hold (mm;
+        None: the grip's default).
     slit_style : str
         ``line`` or ``slot``.
     rounded_ends : bool
@@ -86,6 +93,8 @@ class DesignOptions:
     stroke_width: float = STROKE_WIDTH
     reference_square: float | None = None
     fabrication: FabricationOptions = field(default_factory=FabricationOptions)
+    grip: str = GRIP
+    grip_size: float | None = None
 
 
 def design_options(
@@ -106,6 +115,8 @@ def design_options(
     grip_tabs: float | None = None,
     grip_tab_width: float | None = None,
     grip_hole: float | None = None,
+    grip: str | None = None,
+    grip_size: float | None = None,
 ) -> DesignOptions:
     """Validate the options of a design run.
 
@@ -118,12 +129,19 @@ def design_options(
         Naming the parameter (``kerf``, ``grip_hole``, ...) of the first value out
         of range, checked in the order kerf, stroke_width, reference_square, the
         fabrication options, tolerance, max_error, method, boundary_samples,
-        slit_style.
+        verify_model, grip and grip_size (which apply to the 3D model's check only:
+        given with another, an error), slit_style.
     """
     kerf = check_number(kerf, "kerf", positive=False, lo=0.0, hi=MAX_KERF)
     stroke_width = check_number(stroke_width, "stroke_width", hi=MAX_STROKE_WIDTH)
     reference_square = check_optional(reference_square, "reference_square", hi=MAX_REFERENCE_SQUARE)
     fab = fabrication_options(min_ligament, bed_size, grip_tabs, grip_tab_width, grip_hole)
+    verify_model = check_choice(verify_model, "verify_model", VERIFY_MODELS)
+    for name, value in (("grip", grip), ("grip_size", grip_size)):
+        if value is not None and (verify_model != "shell" or not verify):
+            raise InputError(
+                "only applies to the 3D model's check (--verify-model shell)", field=name
+            )
     return DesignOptions(
         verify=bool(verify),
         tolerance=check_number(tolerance, "tolerance", hi=MAX_TOLERANCE),
@@ -132,7 +150,9 @@ def design_options(
         boundary_samples=check_integer(
             boundary_samples, "boundary_samples", lo=MIN_BOUNDARY_SAMPLES, hi=MAX_BOUNDARY_SAMPLES
         ),
-        verify_model=check_choice(verify_model, "verify_model", VERIFY_MODELS),
+        verify_model=verify_model,
+        grip=GRIP if grip is None else check_choice(grip, "grip", GRIPS),
+        grip_size=check_optional(grip_size, "grip_size", hi=MAX_SIZE),
         slit_style=check_choice(slit_style, "slit_style", SLIT_STYLES),
         rounded_ends=bool(rounded_ends),
         kerf=kerf,
@@ -290,7 +310,9 @@ class DesignRun:
         check = d.verification
         if check is not None:
             e = check.error
-            lines.append(f"  verified ({check.model} model at eps_re): {e.summary()}")
+            other_grip = check.model == "shell" and self.options.grip != GRIP
+            held = f", {self.options.grip} grips" if other_grip else ""
+            lines.append(f"  verified ({check.model} model at eps_re{held}): {e.summary()}")
             lines.append(f"    {check.end_floor_note()}")
         else:
             lines.append("  not verified (--no-verify)")
@@ -369,6 +391,8 @@ def run_design(
                 boundary_samples=opts.boundary_samples,
                 max_error=opts.max_error,
                 verify_model=opts.verify_model,
+                grip=opts.grip,
+                grip_size=opts.grip_size,
             ),
         )
     return lay_out_design(design, opts)

@@ -13,6 +13,7 @@ import numpy as np
 from kirigami_cli import __version__, progress
 from kirigami_cli.defaults import (
     BOUNDARY_SAMPLES,
+    GRIP,
     MAX_ERROR,
     METHOD,
     METHODS,
@@ -188,6 +189,10 @@ class Options:
         The model the final check uses: ``energy`` (planar) or ``shell`` (3D; its
         peak strain over ribbons and band is then the material check's).
         ``optimize`` searches with the energy model either way.
+    grip : str
+        How the 3D model holds the sheet (:data:`~kirigami_cli.defaults.GRIPS`).
+    grip_size : float or None
+        Its size (mm; None: the 3D model's default for the grip).
     """
 
     method: str = METHOD
@@ -196,6 +201,8 @@ class Options:
     boundary_samples: int = BOUNDARY_SAMPLES
     max_error: float = MAX_ERROR
     verify_model: str = VERIFY_MODEL
+    grip: str = GRIP
+    grip_size: float | None = None
 
 
 def make_design(target: Target, options: Options | None = None) -> Design:
@@ -296,7 +303,15 @@ def _run_method(target: Target, method: str, opts: Options):
         if opts.verify_model != "energy":
 
             def correct_with(precursor, eps):
-                return verify(shape, precursor, eps, model=opts.verify_model, **kwargs)
+                return verify(
+                    shape,
+                    precursor,
+                    eps,
+                    model=opts.verify_model,
+                    grip=opts.grip,
+                    grip_size=opts.grip_size,
+                    **kwargs,
+                )
 
         result = refine(
             shape,
@@ -324,6 +339,8 @@ def _run_method(target: Target, method: str, opts: Options):
         mapping.eps_re,
         boundary_samples=opts.boundary_samples,
         model=opts.verify_model,
+        grip=opts.grip,
+        grip_size=opts.grip_size,
         **kwargs,
     )
     return mapping, precursor, check, notes

@@ -14,7 +14,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from kirigami_cli.defaults import BOUNDARY_SAMPLES
+from kirigami_cli.defaults import BOUNDARY_SAMPLES, GRIP
 from kirigami_cli.design.metrics import (
     ShapeError,
     cross_section_deviation,
@@ -122,6 +122,10 @@ class Verification:
         out["peak_bending_strain"] = float(self.prediction.peak_bending_strain)
         out["buckled_ribbons"] = int(np.count_nonzero(self.prediction.buckled))
         out["ribbons"] = int(self.prediction.buckled.size)
+        size = getattr(self.prediction, "grip_size", None)  # the 3D model's; planar grips are fixed
+        if size is not None:
+            out["grip"] = getattr(self.prediction, "grip", None)
+            out["grip_size_mm"] = float(size)
         return out
 
 
@@ -142,11 +146,15 @@ def verify(
     model: str = "energy",
     boundary_samples: int = BOUNDARY_SAMPLES,
     start: forward.Prediction | None = None,
+    grip: str = GRIP,
+    grip_size: float | None = None,
 ) -> Verification:
     """Predict ``precursor`` at ``strain`` and measure it against ``target``.
 
     ``model="shell"`` predicts with the 3D model of the whole sheet (refinement
-    1, point grips) instead of a planar model.
+    1, held by ``grip`` of ``grip_size``, see
+    :class:`~kirigami_cli.mechanics.shell.ShellModel`) instead of a planar model,
+    whose grips are fixed.
 
     Raises
     ------
@@ -157,7 +165,12 @@ def verify(
         from kirigami_cli.mechanics.shell import ShellModel, shell_prediction
 
         sheet = ShellModel(
-            precursor, youngs_modulus=youngs_modulus, poisson=poisson, thickness=thickness
+            precursor,
+            youngs_modulus=youngs_modulus,
+            poisson=poisson,
+            thickness=thickness,
+            grip=grip,
+            grip_size=grip_size,
         )
         return compare(target, shell_prediction(sheet, sheet.solve(strain)), precursor.cap_lengths)
     pred = forward.predict(
