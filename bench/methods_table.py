@@ -1,7 +1,8 @@
 """The README's method comparison: eps_re, shape error and time per method and target.
 
-Run:  .venv/bin/python bench/methods_table.py [--verify-model shell] [--repeats N]
-          [TARGET.toml ...]   (default: the targets in designs/)
+Run:  .venv/bin/python bench/methods_table.py [--verify-model shell [--grip jaw]]
+          [--methods affine,optimize] [--repeats N] [TARGET.toml ...]
+          (default: every method, the targets in designs/)
 
 Prints a Markdown table. Shape error: the prediction of the design's own
 precursor at its own eps_re against the target, by the energy model (default) or
@@ -35,8 +36,11 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("targets", nargs="*", type=Path)
     parser.add_argument("--verify-model", default="energy", choices=("energy", "shell"))
+    parser.add_argument("--grip", default="point", choices=("point", "jaw", "clamp"))
+    parser.add_argument("--methods", default="affine,local,optimize,auto")
     parser.add_argument("--repeats", type=int, default=None)
     args = parser.parse_args()
+    options = {"verify_model": args.verify_model, "grip": args.grip}
     paths = args.targets or sorted((ROOT / "designs").glob("*.toml"))
     repeats = args.repeats or (3 if args.verify_model == "energy" else 1)
     print(
@@ -49,12 +53,12 @@ def main() -> None:
         if isinstance(target, PrecursorSpec | StackSpec):
             continue  # sheets laid out as they are (the wave, the flower): no inverse method
         base = None
-        for method in ("affine", "local", "optimize", "auto"):
+        for method in args.methods.split(","):
             times = []
             try:
                 for _ in range(repeats):
                     t0 = time.perf_counter()
-                    d = make_design(target, Options(method=method, verify_model=args.verify_model))
+                    d = make_design(target, Options(method=method, **options))
                     times.append(time.perf_counter() - t0)
             except DesignError as exc:
                 print(f"| {path.stem} | {method} | refused: {str(exc)[:70]}... | | | | | |")
