@@ -307,6 +307,22 @@ def _straight_nodes(points: list[np.ndarray], counts: list[int]) -> np.ndarray:
     return nodes
 
 
+def _precursor(kind: str):
+    """A basic precursor by name, or the affine design of a target file (``*.toml``,
+    of the paper's sheet: PET 0.127 mm, the engine's material), laid out unverified."""
+    if not kind.endswith(".toml"):
+        return basic_precursor(kind)
+    from kirigami_cli.design.pipeline import Options, make_design
+    from kirigami_cli.io.target_file import load_target
+
+    target = load_target(kind)
+    sheet = target.sheet
+    paper = (PAPER_SHEET["youngs_modulus"], PAPER_SHEET["poisson"], PAPER_SHEET["thickness"])
+    if (sheet.material.youngs_modulus, sheet.material.poisson, sheet.thickness) != paper:
+        raise ValueError(f"{kind}: the engine runs the paper's sheet (PET 0.127 mm) only")
+    return make_design(target, Options(method="affine", verify=False)).precursor
+
+
 def build_network(
     kind: str,
     *,
@@ -321,7 +337,8 @@ def build_network(
 
     Parameters
     ----------
-    kind : {"circle", "square", "biconcave"}
+    kind : {"circle", "square", "biconcave"} or str
+        A basic precursor, or a target file (``*.toml``) designed by the affine map.
     ribbon_elements : int
         Elements on the free length of every ribbon (and cap strip).
     band_element_length : float, optional
@@ -345,7 +362,7 @@ def build_network(
     """
     if caps not in ("grillage", "none"):
         raise ValueError(f"caps must be 'grillage' or 'none' (got {caps!r})")
-    p = basic_precursor(kind)
+    p = _precursor(kind)
     t = PAPER_SHEET["thickness"]
     wb = p.boundary_width
     ribbons = p.ribbons
@@ -1163,6 +1180,12 @@ def simulate(
 # --------------------------------------------------------------------------
 
 
+def _increasing(x: np.ndarray, y: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """``x, y`` ordered by x, for :func:`numpy.interp`."""
+    order = np.argsort(x, kind="stable")
+    return x[order], y[order]
+
+
 def _plane_curvature(points: np.ndarray) -> np.ndarray:
     """Unsigned curvature (1/mm) at the interior points of a 3D polyline (circumcircle)."""
     a, b, c = points[:-2], points[1:-1], points[2:]
@@ -1280,6 +1303,12 @@ def measure(
             band.update(axial_strain=float(ax[i_ax]),
                         axial_strain_at=[float(v) for v in centre])  # fmt: skip
     band["half_width"] = y_max + 0.5 * wb
+    # the band's centre line where it crosses X = 0, each half (a lopsided sheet's differ)
+    band["middle_y"] = sorted(
+        float(np.interp(0.0, *_increasing(rod.position_collection[0], rod.position_collection[1])))
+        for spec, rod in zip(net.rods, rods, strict=True)
+        if spec.role == "band"
+    )
 
     # Gaussian curvature at the centre: ribbon apex curvature x backbone curvature
     xs = np.array([r["x_attach"] for r in ribbons])
@@ -1443,13 +1472,27 @@ def main(argv: list[str] | None = None) -> int:
         default="",
         help="comma-separated KIND:OPTION=VALUE runs, e.g. biconcave:grip=hinge,circle:caps=none",
     )
+    ap.add_argument(
+        "--sheet",
+        default="",
+        help="a target file (TOML, the paper's sheet) to run instead, designed by the affine map",
+    )
+    ap.add_argument("--strain", type=float, help="with --sheet: the strain (its eps_re)")
+    ap.add_argument("--jaw-depth", type=float, default=1.5)
     ap.add_argument("--jobs", type=int, default=min(2, os.cpu_count() or 1))
     ap.add_argument("--progress", action="store_true")
     args = ap.parse_args(argv)  # fmt: skip
 
     print("versions:", json.dumps(versions()), flush=True)
     base = {"ribbon_elements": args.ribbon_elements, "caps": args.caps, "grip": args.grip,
-            "progress": args.progress}  # fmt: skip
+            "progress": args.progress, "jaw_depth": args.jaw_depth}  # fmt: skip
+    if args.sheet:
+        if args.strain is None:
+            ap.error("--sheet needs --strain")
+        res = _run(dict(base, kind=args.sheet, strain=args.strain))
+        _write(args.out, [res], f"engine_{Path(args.sheet).stem}")
+        print("band's centre line at x = 0 (y, mm):", res["band"]["middle_y"])
+        return 0
     jobs = [dict(base, kind=k, strain=FIG1_STRAINS[k]) for k in args.kinds.split(",") if k]
     conv_n = [int(v) for v in args.convergence.split(",") if v]
     conv_jobs = [dict(base, kind="circle", strain=FIG1_STRAINS["circle"], ribbon_elements=n)
