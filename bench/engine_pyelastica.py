@@ -12,6 +12,11 @@ Run it in the separate engine venv (numba pins numpy; see ``bench/engine.mk``)::
     .venv-engine/bin/python bench/engine_pyelastica.py --out out/validation \
         [--convergence 12,16,24] [--variants biconcave:grip=hinge,circle:caps=none]
 
+or, for one target's affine design (the paper's sheet, PET 0.127 mm) at a strain::
+
+    .venv-engine/bin/python bench/engine_pyelastica.py --sheet TARGET.toml \
+        --strain EPS [--jaw-depth MM] [--lateral 0.1] --out out/validation
+
 Model
 -----
 * **Ribbons**: one rod each along Y, section ``w x t``: out-of-plane bending
@@ -676,6 +681,7 @@ def simulate(
     stub_stiffening: float = 20.0,
     joint_stiffness: float = 1.0,
     imperfection: float = 0.1,
+    lateral: float = 0.0,
     damping: float = 1.0,
     cfl: float = 0.8,
     ramp_periods: float = 8.0,
@@ -716,6 +722,9 @@ def simulate(
     imperfection : float
         Upward force per unit length on the ribbons during the ramp, as a fraction of
         ``P_euler / l`` of the longest ribbon, ``P_euler = 4 pi^2 B / l^2`` (-).
+    lateral : float
+        Sideways (+y) force on the ribbons, as ``imperfection`` and released with it,
+        in the same units: a nudge that breaks the sheet's mirror symmetry (-).
     damping : float
         Uniform damping rate as a multiple of the lowest clamped-clamped bending
         frequency of the longest ribbon (-).
@@ -976,6 +985,7 @@ def simulate(
     # relaxation, then released smoothly over two periods (phase logic in the loop)
     b_out = E * t**3 * w_rib / 12.0
     q_imp = imperfection * 4.0 * math.pi**2 * b_out / l_max**3  # N/mm
+    q_lat = lateral * 4.0 * math.pi**2 * b_out / l_max**3
     t_release_span = 2.0 * period
     phase = {"name": "ramp", "t_release": math.inf}
 
@@ -988,14 +998,18 @@ def simulate(
         return 0.5 * (1.0 + math.cos(math.pi * tau))
 
     class UpwardNudge(ea.NoForces):
-        def __init__(self, force_per_node: np.ndarray) -> None:
+        def __init__(self, force_per_node: np.ndarray, sideways_per_node: np.ndarray) -> None:
             super().__init__()
             self.f = force_per_node
+            self.f_y = sideways_per_node
+            self.sideways = bool(np.any(sideways_per_node))
 
         def apply_forces(self, system: Any, time: float = 0.0) -> None:
             s = nudge_scale(float(time))
             if s > 0.0:
                 system.external_forces[2] += s * self.f
+                if self.sideways:
+                    system.external_forces[1] += s * self.f_y
 
     dampers: list[Any] = []
 
@@ -1017,7 +1031,9 @@ def simulate(
             f = np.zeros(len(spec.nodes))
             f[:-1] += 0.5 * dl
             f[1:] += 0.5 * dl
-            sim.add_forcing_to(rod).using(UpwardNudge, force_per_node=q_imp * f)
+            sim.add_forcing_to(rod).using(
+                UpwardNudge, force_per_node=q_imp * f, sideways_per_node=q_lat * f
+            )
         sim.dampen(rod).using(SwitchableDamper, uniform_damping_constant=gamma, time_step=dt)
 
     sim.finalize()
@@ -1479,6 +1495,7 @@ def main(argv: list[str] | None = None) -> int:
     )
     ap.add_argument("--strain", type=float, help="with --sheet: the strain (its eps_re)")
     ap.add_argument("--jaw-depth", type=float, default=1.5)
+    ap.add_argument("--lateral", type=float, default=0.0, help="with --sheet: a sideways nudge")
     ap.add_argument("--jobs", type=int, default=min(2, os.cpu_count() or 1))
     ap.add_argument("--progress", action="store_true")
     args = ap.parse_args(argv)  # fmt: skip
@@ -1489,7 +1506,7 @@ def main(argv: list[str] | None = None) -> int:
     if args.sheet:
         if args.strain is None:
             ap.error("--sheet needs --strain")
-        res = _run(dict(base, kind=args.sheet, strain=args.strain))
+        res = _run(dict(base, kind=args.sheet, strain=args.strain, lateral=args.lateral))
         _write(args.out, [res], f"engine_{Path(args.sheet).stem}")
         print("band's centre line at x = 0 (y, mm):", res["band"]["middle_y"])
         return 0
