@@ -429,10 +429,9 @@ def _strains(value: str) -> list[float]:
 @click.option(
     "--grip",
     type=click.Choice(defaults.GRIPS),
-    default=defaults.GRIP,
-    show_default=True,
     help="3D model: hold a patch round each grip point (point); that and keep the ends in "
-    "the grip plane, free to slide (jaw); or clamp the whole ends rigidly (clamp).",
+    f"the grip plane, free to slide (jaw); or clamp the whole ends rigidly (clamp) "
+    f"[default: {defaults.GRIP}].",
 )
 @click.option(
     "--grip-size",
@@ -490,6 +489,13 @@ def predict(
         check_optional(value, _flag(name), hi=MAX_SIZE)
     check_number(mesh_refinement, "--mesh-refinement", integer=True, lo=1, hi=MAX_REFINEMENT)
     check_optional(grip_size, "--grip-size", hi=MAX_SIZE)
+    for flag, value in (("--grip", grip), ("--grip-size", grip_size)):
+        if value is not None and model in ("energy", "kinematic"):
+            raise InputError(
+                f"applies to the 3D model, and the {model} model's grips are fixed: "
+                "use --model shell",
+                field=flag,
+            )
     check_number(tolerance, "--tolerance", lo=0.0, hi=100.0)
     strains = _strains(strain_text) if strain_text is not None else None
     with (
@@ -507,7 +513,7 @@ def predict(
             buckling=buckling,
             dxf_units=dxf_units,
             refinement=mesh_refinement,
-            grip=grip,
+            grip=grip or defaults.GRIP,
             grip_size=grip_size,
             tolerance=tolerance,
         )

@@ -133,6 +133,21 @@ def test_bad_3d_options_are_one_line(cli, tmp_path, args, message):
     assert not list(tmp_path.iterdir())
 
 
+@pytest.mark.parametrize("model", ["energy", "kinematic"])
+@pytest.mark.parametrize("args", [["--grip", "jaw"], ["--grip-size", "2"]])
+def test_a_grip_for_a_planar_model_is_refused_not_ignored(cli, tmp_path, model, args):
+    out = cli(
+        "predict", DESIGNS / "fig1" / "circle.toml", "--strain", "0.3", "--model", model,
+        "-o", tmp_path, *args,
+    )  # fmt: skip
+    assert out.code == 2
+    assert out.error_lines == [
+        f"kirigami: error: {args[0]}: applies to the 3D model, and the {model} model's "
+        "grips are fixed: use --model shell"
+    ]
+    assert not list(tmp_path.iterdir())
+
+
 def test_auto_takes_the_cheapest_model_within_the_tolerance():
     from kirigami_cli.app.predict_run import pick_model
     from kirigami_cli.defaults import KNOWN_ERROR, LADDER
