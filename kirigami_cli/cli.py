@@ -276,6 +276,13 @@ _SHEET_KEYS = (
     "slower; its peak strain over ribbons and band is then the material check's).",
 )
 @click.option(
+    "--boundary-samples",
+    type=int,
+    default=defaults.BOUNDARY_SAMPLES,
+    show_default=True,
+    help="Boundary segments per half of the energy model (the check, optimize's search).",
+)
+@click.option(
     "--grip",
     type=click.Choice(defaults.GRIPS),
     help="With --verify-model shell: how the 3D model holds the sheet, as predict's "

@@ -87,6 +87,11 @@ def test_format_option_limits_outputs(cli, tmp_path):
         (["design", "{target}", "--material", "gold"], 2, "sheet.material: unknown material"),
         (["design", "{target}", "--stroke-width", "0"], 2, "--stroke-width: must be > 0"),
         (["design", "{target}", "--kerf", "-1"], 2, "--kerf: must be >= 0, not -1"),
+        (
+            ["design", "{target}", "--boundary-samples", "3"],
+            2,
+            "--boundary-samples: must be >= 8, not 3",
+        ),
         (["design", "{target}", "--kerf", "11"], 2, "--kerf: must be <= 10, not 11"),
         (["design", "{target}", "--reference-square", "0"], 2, "--reference-square: must be > 0"),
         (["design", "{target}", "--tolerance", "200"], 2, "--tolerance: must be <= 100, not 200"),
