@@ -405,3 +405,37 @@ def test_the_search_reports_the_solves_it_has_spent(setup, run):
     counts = [int(line.split()[1]) for line in lines]
     assert all(line.startswith("optimize: ") for line in lines)
     assert counts == list(range(2, result.evaluations + 1))
+
+
+def test_a_round_may_trade_outline_back_up_to_the_uncorrected_optimums(setup):
+    """A round is kept when its surface distance falls below the last kept sheet's,
+    even if its outline error rises, so long as it stays within the uncorrected
+    optimum's: the sheet the user would get without the correction."""
+    from types import SimpleNamespace
+
+    shape, mp, build, kwargs = setup
+    # (surface %, outline mm) the correcting stand-in reports, call by call: the
+    # energy optimum, then rounds 1 (better), 2 (closer, outline up but within the
+    # optimum's 5 mm: kept), 3 (closer still, outline past 5 mm: not kept)
+    reports = iter([(10.0, 5.0), (9.0, 3.0), (8.0, 4.0), (7.0, 6.0)])
+    calls = []
+
+    class Reported:
+        def __init__(self, real, score, outline):
+            self.real = real
+            self.model = "stand-in"
+            self.error = SimpleNamespace(score=score, boundary_max=outline)
+
+        def __getattr__(self, name):  # the shape itself is the real prediction's
+            return getattr(self.real, name)
+
+    def stand_in(precursor, eps):
+        calls.append(precursor)
+        return Reported(verify(shape, precursor, 0.9 * eps, **kwargs), *next(reports))
+
+    result = refine(
+        shape, mp.outline, mp.eps_re, build, **CORRECTED_BUDGET, **kwargs, correct_with=stand_in
+    )
+    assert result.history[2:] == (10.0, 9.0, 8.0, 7.0)
+    assert result.verification.error.score == 8.0
+    assert result.precursor is calls[2]

@@ -29,9 +29,11 @@ higher; otherwise the start is returned.
 Given a more accurate model (the 3D one), rounds of defect correction follow: the
 accurate model's deviation at the energy optimum minus the energy model's is
 added to the residual, the energy-model search runs again from the optimum, and
-the accurate model checks the result, which is kept only if it is better there;
-from a kept sheet the next round corrects again with the defect measured there,
-up to ``CORRECTION_ROUNDS``, stopping at the first round that does not improve.
+the accurate model checks the result, which is kept only if it is better there
+(closer to the target than the last kept sheet, its outline error no higher than
+the uncorrected optimum's); from a kept sheet the next round corrects again with
+the defect measured there, up to ``CORRECTION_ROUNDS``, stopping at the first
+round that does not improve.
 Each search costs energy-model solves (a few ms); each round one solve of the
 accurate model (seconds to minutes), the energy optimum's check one more.
 """
@@ -58,7 +60,8 @@ _FAILED = 1e3
 CORRECT_STRAIN = False
 
 #: Rounds of defect correction at most (each one solve of the accurate model);
-#: they stop at the first that does not improve on the last kept sheet.
+#: they stop at the first that does not improve on the last kept sheet (a lower
+#: surface distance, an outline error no higher than the uncorrected optimum's).
 CORRECTION_ROUNDS = 3
 
 #: Offsets of the slit grid tried, evenly over one pitch (the centred one included).
@@ -231,11 +234,13 @@ def refine(
         out = deviation(got[2])
         return out if defect is None else out + defect
 
-    def better(check: Verification, than: Verification = first) -> bool:
-        """Lower surface distance (by more than rounding), outline no worse."""
+    def better(check: Verification, than: Verification = first, outline=None) -> bool:
+        """Lower surface distance than ``than`` (by more than rounding), outline error
+        no higher than ``than``'s (or than ``outline``, mm, where given)."""
+        limit = than.error.boundary_max if outline is None else outline
         return (
             check.error.score < than.error.score * (1.0 - IMPROVEMENT_RTOL)
-            and check.error.boundary_max <= than.error.boundary_max
+            and check.error.boundary_max <= limit
         )
 
     def search(
@@ -300,7 +305,9 @@ def refine(
         check_corrected = correct_with(corrected[0], corrected[1])
         history = (*history, check_corrected.error.score)
         solves = kept.accurate_evaluations + 1
-        if not better(check_corrected, kept.verification):
+        # closer than the last kept sheet, its outline no worse than the uncorrected
+        # optimum's: what the user would get without the correction
+        if not better(check_corrected, kept.verification, accurate.error.boundary_max):
             kept = replace(kept, history=history, accurate_evaluations=solves)
             break
         kept = Refinement(
