@@ -151,6 +151,39 @@ class _Group(click.Group):
         sys.exit(result if isinstance(result, int) else 0)
 
 
+#: The energy model's resolution, for the commands that run it.
+_boundary_samples = click.option(
+    "--boundary-samples",
+    type=int,
+    default=defaults.BOUNDARY_SAMPLES,
+    show_default=True,
+    help="Boundary segments per half of the energy model.",
+)
+
+
+def _grip_options(model: str):
+    """``--grip`` and ``--grip-size``, how the 3D model holds the sheet, for the
+    commands that run it; ``model`` starts their help (where they apply)."""
+
+    def apply(command):
+        command = click.option(
+            "--grip-size",
+            type=float,
+            help=f"{model}: radius of the held patch (point), depth of the jaws' faces "
+            "(jaw) or of the clamp (clamp) in mm [default: the boundary width; twice it "
+            "for jaw].",
+        )(command)
+        return click.option(
+            "--grip",
+            type=click.Choice(defaults.GRIPS),
+            help=f"{model}: hold a patch round each grip point (point); that and keep the "
+            "ends in the grip plane, free to slide (jaw); or clamp the whole ends rigidly "
+            f"(clamp) [default: {defaults.GRIP}].",
+        )(command)
+
+    return apply
+
+
 def _fail(message: str, code: int):
     click.echo(f"kirigami: error: {printable(' '.join(message.split()))}", err=True)
     sys.exit(code)
@@ -275,24 +308,8 @@ _SHEET_KEYS = (
     help="Model of the check: planar (energy) or the 3D model of the whole sheet (shell, "
     "slower; its peak strain over ribbons and band is then the material check's).",
 )
-@click.option(
-    "--boundary-samples",
-    type=int,
-    default=defaults.BOUNDARY_SAMPLES,
-    show_default=True,
-    help="Boundary segments per half of the energy model (the check, optimize's search).",
-)
-@click.option(
-    "--grip",
-    type=click.Choice(defaults.GRIPS),
-    help="With --verify-model shell: how the 3D model holds the sheet, as predict's "
-    f"--grip [default: {defaults.GRIP}].",
-)
-@click.option(
-    "--grip-size",
-    type=float,
-    help="With --verify-model shell: the size of that hold, as predict's --grip-size (mm).",
-)
+@_boundary_samples
+@_grip_options("With --verify-model shell, the 3D model")
 @click.option("-q", "--quiet", is_flag=True, help="Print nothing on success.")
 def design(target, output_dir, formats, preview, no_verify, quiet, **options):
     """Design the flat precursor of TARGET (a .toml file) and write its cut files.
@@ -411,13 +428,7 @@ def _strains(value: str) -> list[float]:
     "the target's [sheet] table or the report; inferred from a DXF",
     "the target's [sheet] table or the report",
 )
-@click.option(
-    "--boundary-samples",
-    type=int,
-    default=defaults.BOUNDARY_SAMPLES,
-    show_default=True,
-    help="Boundary segments per half.",
-)
+@_boundary_samples
 @click.option(
     "--buckling", is_flag=True, help="Report when each ribbon buckles, and the critical strain."
 )
@@ -433,19 +444,7 @@ def _strains(value: str) -> list[float]:
     show_default=True,
     help="3D model: each ribbon is 2 x this many elements wide.",
 )
-@click.option(
-    "--grip",
-    type=click.Choice(defaults.GRIPS),
-    help="3D model: hold a patch round each grip point (point); that and keep the ends in "
-    f"the grip plane, free to slide (jaw); or clamp the whole ends rigidly (clamp) "
-    f"[default: {defaults.GRIP}].",
-)
-@click.option(
-    "--grip-size",
-    type=float,
-    help="3D model: radius of the held patch (point), depth of the jaws' faces (jaw) or of "
-    "the clamp (clamp) in mm [default: the boundary width; twice it for jaw].",
-)
+@_grip_options("3D model")
 @click.option("-q", "--quiet", is_flag=True, help="Print nothing on success.")
 def predict(
     source,
@@ -496,17 +495,12 @@ def predict(
         check_optional(value, _flag(name), hi=MAX_SIZE)
     check_number(mesh_refinement, "--mesh-refinement", integer=True, lo=1, hi=MAX_REFINEMENT)
     check_optional(grip_size, "--grip-size", hi=MAX_SIZE)
-    for flag, value in (("--grip", grip), ("--grip-size", grip_size)):
-        if value is not None and model in ("energy", "kinematic"):
-            raise InputError(
-                f"applies to the 3D model, and the {model} model's grips are fixed: "
-                "use --model shell",
-                field=flag,
-            )
     check_number(tolerance, "--tolerance", lo=0.0, hi=100.0)
     strains = _strains(strain_text) if strain_text is not None else None
     with (
-        _as_options("strain", "material", "buckling", "model", units="--dxf-units"),
+        _as_options(
+            "strain", "material", "buckling", "model", "grip", "grip_size", units="--dxf-units"
+        ),
         progress_lines(quiet),
     ):
         run = predict_file(
@@ -520,7 +514,7 @@ def predict(
             buckling=buckling,
             dxf_units=dxf_units,
             refinement=mesh_refinement,
-            grip=grip or defaults.GRIP,
+            grip=grip,
             grip_size=grip_size,
             tolerance=tolerance,
         )

@@ -337,14 +337,15 @@ def run_prediction(
     buckling: bool = False,
     dxf_units: str | None = None,
     refinement: int = MESH_REFINEMENT,
-    grip: str = GRIP,
+    grip: str | None = None,
     grip_size: float | None = None,
     tolerance: float = TOLERANCE,
 ) -> PredictionRun:
     """Load ``path`` and predict it at ``strains`` (default: the design's eps_re).
 
     ``dxf_units`` replaces a DXF's ``$INSUNITS`` (``"mm"``, ``"in"``, ...).
-    ``refinement``, ``grip`` and ``grip_size`` set up the 3D model (``model="shell"``).
+    ``refinement``, ``grip`` and ``grip_size`` set up the 3D model (``model="shell"``;
+    a grip given for a planar model is an error, None the default grip).
     ``model="auto"`` takes the cheapest model whose known error (``KNOWN_ERROR``,
     % of length) is within ``tolerance``.
 
@@ -388,11 +389,18 @@ def predict_source(
     boundary_samples: int = BOUNDARY_SAMPLES,
     buckling: bool = False,
     refinement: int = MESH_REFINEMENT,
-    grip: str = GRIP,
+    grip: str | None = None,
     grip_size: float | None = None,
     tolerance: float = TOLERANCE,
 ) -> PredictionRun:
     """Predict a loaded source at ``strains``; the arguments as :func:`run_prediction`'s."""
+    for name, value in (("grip", grip), ("grip_size", grip_size)):
+        if value is not None and model in ("energy", "kinematic"):
+            raise InputError(
+                f"applies to the 3D model, and the {model} model's grips are fixed: "
+                "use --model shell",
+                field=name,
+            )
     chosen = model
     planar = src.all_up and not src.precursor.stacked
     if model == "auto":
@@ -429,7 +437,9 @@ def predict_source(
                 field="buckling",
             )
         swept = tuple(
-            shell_sweep(src, ascending, refinement=refinement, grip=grip, grip_size=grip_size)
+            shell_sweep(
+                src, ascending, refinement=refinement, grip=grip or GRIP, grip_size=grip_size
+            )
         )
     else:
         swept = forward.sweep(src.precursor, ascending, **kwargs)
