@@ -40,7 +40,7 @@ accurate model (seconds to minutes), the energy optimum's check one more.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -292,11 +292,12 @@ def refine(
     # from it (the defect changes with the sheet) while it keeps improving.
     progress.report("optimize: checking with the accurate model")
     accurate = correct_with(pre, eps)
+    first_accurate = len(history)
     history = (*history, accurate.error.score)
-    kept = Refinement(pre, eps, accurate, history, evaluations[0], 1)
+    kept = (pre, eps, accurate)
     p_at, energy_at = p_best, check
     for _ in range(CORRECTION_ROUNDS):
-        defect = deviation(kept.verification) - deviation(energy_at)
+        defect = deviation(kept[2]) - deviation(energy_at)
         p_next = search(p_at, defect, vary_strain=CORRECT_STRAIN)
         corrected = candidate(p_next)
         if corrected is None:
@@ -304,17 +305,13 @@ def refine(
         progress.report("optimize: checking the correction with the accurate model")
         check_corrected = correct_with(corrected[0], corrected[1])
         history = (*history, check_corrected.error.score)
-        solves = kept.accurate_evaluations + 1
         # closer than the last kept sheet, its outline no worse than the uncorrected
         # optimum's: what the user would get without the correction
-        if not better(check_corrected, kept.verification, accurate.error.boundary_max):
-            kept = replace(kept, history=history, accurate_evaluations=solves)
+        if not better(check_corrected, kept[2], accurate.error.boundary_max):
             break
-        kept = Refinement(
-            corrected[0], corrected[1], check_corrected, history, evaluations[0], solves
-        )
+        kept = (corrected[0], corrected[1], check_corrected)
         p_at, energy_at = p_next, corrected[2]
-    return replace(kept, evaluations=evaluations[0])
+    return Refinement(*kept, history, evaluations[0], len(history) - first_accurate)
 
 
 def refine_notes(result, verify_model: str) -> list[str]:
