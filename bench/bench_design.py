@@ -6,7 +6,10 @@ Prints
 * the wall time of ``kirigami design designs/droplet.toml`` (a fresh process, as a
   user runs it) against a bare ``python -c "import numpy, scipy.special, shapely,
   ezdxf, svgwrite, click"`` -- the floor any tool on this stack pays -- as a ratio
-  (aim: at most 1.5);
+  (aim: at most 1.5); and, stricter, against that bare import frozen at exit
+  (``gc.freeze()``, as the ``kirigami`` command does: the part of the gain that
+  is the exit's garbage collection, which the plain baseline pays and the tool
+  does not, is then left out);
 * the in-process time of each bundled design (parse, map, lay out, render DXF/SVG/JSON)
   against the time of that bare import (precursor files such as the wave are
   laid out as they are), so the numbers travel between machines.
@@ -30,6 +33,7 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parent.parent
 BARE = "import numpy, scipy.special, shapely, ezdxf, svgwrite, click"
+BARE_FROZEN = BARE + "; import gc; gc.freeze()"
 
 
 def _run(cmd: list[str]) -> float:
@@ -50,19 +54,23 @@ def main() -> None:
         design_cmd = [exe, "design", str(ROOT / "designs" / "droplet.toml"), "-o", out, "-q"]
         fast_cmd = design_cmd + ["--no-verify"]
         bare_cmd = [sys.executable, "-c", BARE]
+        frozen_cmd = [sys.executable, "-c", BARE_FROZEN]
         _run(design_cmd), _run(bare_cmd)  # warm the OS file cache
-        bare, design, fast = [], [], []
+        bare, frozen, design, fast = [], [], [], []
         for _ in range(args.repeats):  # interleaved, so load changes hit all alike
             bare.append(_run(bare_cmd))
+            frozen.append(_run(frozen_cmd))
             design.append(_run(design_cmd))
             fast.append(_run(fast_cmd))
     t_bare, t_design = statistics.median(bare), statistics.median(design)
-    t_fast = statistics.median(fast)
+    t_fast, t_frozen = statistics.median(fast), statistics.median(frozen)
     print(f"bare import        : {1e3 * t_bare:8.1f} ms  ({BARE})")
+    print(f"  ... frozen       : {1e3 * t_frozen:8.1f} ms  (the same, gc.freeze() at exit)")
     print(f"kirigami design    : {1e3 * t_design:8.1f} ms  (droplet, fresh process, verified)")
-    print(f"  ... --no-verify  : {1e3 * t_fast:8.1f} ms  (no forward model, no scipy.spatial)")
+    print(f"  ... --no-verify  : {1e3 * t_fast:8.1f} ms  (no forward model, no k-d tree)")
     print(f"ratio design/bare  : {t_design / t_bare:8.2f}   (aim: <= 1.5)")
     print(f"ratio no-verify    : {t_fast / t_bare:8.2f}")
+    print(f"ratio design/frozen: {t_design / t_frozen:8.2f}   (the stricter baseline)")
 
     from kirigami_cli.app.dispatch import design_file
 

@@ -280,3 +280,47 @@ def test_python_dash_m_runs_the_command():
         [sys.executable, "-m", "kirigami_cli", "--version"], capture_output=True, text=True
     )
     assert out.returncode == 0 and out.stdout.strip().endswith("0.1.0")
+
+
+@pytest.mark.parametrize(
+    ("argv", "code", "stream", "text"),
+    [
+        (["--version"], 0, "out", "0.1.0"),
+        (["design", "no-such.toml"], 2, "err", "kirigami: error:"),
+    ],
+)
+def test_the_process_entry_keeps_exit_code_and_output_and_freezes_at_exit(
+    monkeypatch, capsys, argv, code, stream, text
+):
+    import gc
+
+    from kirigami_cli.__main__ import run
+
+    frozen = []
+    monkeypatch.setattr(gc, "freeze", lambda: frozen.append(True))
+    monkeypatch.setattr(sys, "argv", ["kirigami", *argv])
+    with pytest.raises(SystemExit) as exit_:
+        run()
+    assert exit_.value.code == code and frozen == [True]
+    captured = capsys.readouterr()
+    assert text in (captured.out if stream == "out" else captured.err)
+
+
+def test_installed_command_reports_bad_input_with_its_exit_code(tmp_path):
+    # through the console script (the process entry, frozen at exit): the same
+    # one line and exit code as in process, and nothing written
+    out = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "kirigami_cli",
+            "design",
+            str(tmp_path / "none.toml"),
+            "-o",
+            str(tmp_path / "o"),
+        ],
+        capture_output=True,
+        text=True,
+    )
+    assert out.returncode == 2 and out.stderr.startswith("kirigami: error:")
+    assert len(out.stderr.strip().splitlines()) == 1 and not (tmp_path / "o").exists()

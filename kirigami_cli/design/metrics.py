@@ -12,6 +12,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from kirigami_cli.geometry.point_search import directed_hausdorff
 from kirigami_cli.mechanics import elastica
 
 
@@ -210,17 +211,6 @@ def _polyline_distance(points: np.ndarray, line: np.ndarray) -> float:
     return float(np.sqrt(worst))
 
 
-def _directed_hausdorff(a: np.ndarray, b: np.ndarray) -> tuple[float, int]:
-    """Largest distance from a point of ``a`` (p, 3) to the set ``b`` (q, 3), mm, and
-    the index in ``a`` where it is reached."""
-    from scipy.spatial.distance import directed_hausdorff  # here: a slow import
-
-    # scipy's early-break search: exact, and far faster than nearest-neighbour
-    # queries of every point (a KD-tree slows down for points far from the other set)
-    dist, index, _ = directed_hausdorff(a, b, seed=0)
-    return float(dist), int(index)
-
-
 def end_floor(
     target_points: np.ndarray, x_ends: tuple[float, float], cap_lengths: tuple[float, float]
 ) -> tuple[float, tuple[float, float, float]]:
@@ -261,8 +251,8 @@ def end_floor(
     reach = float(np.max(np.abs(t[strip, 2])))
     lo, hi = x_ends[0] + cap_lengths[0] + reach, x_ends[1] - cap_lengths[1] - reach
     near = (t[:, 0] <= lo) | (t[:, 0] >= hi)
-    d_target, i_target = _directed_hausdorff(t[strip], flat[near])
-    d_flat, i_flat = _directed_hausdorff(flat[strip], t[near])
+    d_target, i_target = directed_hausdorff(t[strip], flat[near])
+    d_flat, i_flat = directed_hausdorff(flat[strip], t[near])
     at = t[strip][i_target] if d_target >= d_flat else flat[strip][i_flat]
     return max(d_target, d_flat), (float(at[0]), float(at[1]), float(at[2]))
 
@@ -319,8 +309,8 @@ def shape_error(
     p = np.array(pred_points, dtype=float)
     p[:, 2] = np.abs(p[:, 2])
     t = np.asarray(target_points, dtype=float)
-    d_pt, i_p = _directed_hausdorff(p, t)
-    d_tp, i_t = _directed_hausdorff(t, p)
+    d_pt, i_p = directed_hausdorff(p, t)
+    d_tp, i_t = directed_hausdorff(t, p)
     at = p[i_p] if d_pt >= d_tp else t[i_t]
     return ShapeError(
         surface_max=float(max(d_pt, d_tp)),

@@ -7,8 +7,9 @@ fact, on the ribbons' mid-surfaces as triangle meshes: two ribbons are in
 contact where their mid-surfaces cross (an edge of one pierces a triangle of
 the other) or come closer than a clearance (the sheet's thickness: closer than
 that, the material overlaps), the gap measured exactly (corner against face,
-edge against edge). Pure geometry: numpy and scipy only (scipy.spatial
-imported where used: a design without a forward check does not load it). Units: mm.
+edge against edge). Pure geometry: numpy, and scipy's k-d tree through
+:mod:`~kirigami_cli.geometry.point_search` (loaded on first use: a design
+without a forward check does not load it). Units: mm.
 """
 
 from __future__ import annotations
@@ -16,6 +17,8 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+
+from kirigami_cli.geometry.point_search import kd_tree
 
 __all__ = [
     "Contact",
@@ -128,8 +131,6 @@ def ribbon_contacts(
     list of Contact
         Ordered by ribbon pair.
     """
-    from scipy.spatial import cKDTree
-
     if not clearance >= 0:
         raise ValueError(f"clearance must be >= 0 (got {clearance!r})")
     vertices = np.asarray(vertices, dtype=float)
@@ -137,7 +138,7 @@ def ribbon_contacts(
     owner = np.asarray(owner)
     ids = np.unique(owner)
     parts = {int(r): faces[owner == r] for r in ids}
-    corners = {r: cKDTree(vertices[np.unique(f)]) for r, f in parts.items()}
+    corners = {r: kd_tree(vertices[np.unique(f)]) for r, f in parts.items()}
     p = vertices[faces]
     # triangles farther apart than this cannot cross or touch
     reach_mm = clearance + float(np.max(np.linalg.norm(p - np.roll(p, 1, axis=1), axis=2)))
@@ -188,9 +189,7 @@ def _touch(vertices, near_a, near_b, clearance):
 
 def _pairs_within(a: np.ndarray, b: np.ndarray, radius: float) -> tuple[np.ndarray, np.ndarray]:
     """Index pairs (i, j) with ``|a_i - b_j| <= radius``, points (n, 3) and (m, 3)."""
-    from scipy.spatial import cKDTree
-
-    pairs = cKDTree(a).sparse_distance_matrix(cKDTree(b), radius, output_type="ndarray")
+    pairs = kd_tree(a).sparse_distance_matrix(kd_tree(b), radius, output_type="ndarray")
     return pairs["i"].astype(np.int64), pairs["j"].astype(np.int64)
 
 
