@@ -289,8 +289,8 @@ def _run_method(target: Target, method: str, opts: Options):
     notes: list[str] = []
     if not opts.verify and method != "optimize":
         return mapping, build(mapping.outline), None, notes
-    # Imported only here: the forward model and the checks after it need scipy.spatial
-    # (~0.1 s to import), which --no-verify never loads.
+    # Imported only here: the forward model and the checks after it (with scipy's
+    # compiled k-d tree and scipy.sparse, ~0.05 s), which --no-verify never loads.
     from kirigami_cli.design.verify import TargetShape, verify
     from kirigami_cli.geometry.outline import upper_half
 
