@@ -228,7 +228,14 @@ def test_target_surface_cross_sections_are_elastica_across_the_chord(q):
     stations, per = 7, 801
     pts = target_surface(upper, upper, m, stations=stations, per_ribbon=per)
     assert pts.shape == (stations * per, 3)
-    xs = np.linspace(-10.0, 20.0, stations + 2)[1:-1]  # interior stations, evenly spaced
+    xs = pts[::per, 0]
+    # from end to end, evenly spaced along the outline (measured on a fine copy of it)
+    assert xs[0] == -10.0 and xs[-1] == 20.0
+    fine = np.linspace(-10.0, 20.0, 300_001)
+    along = np.concatenate(
+        [[0.0], np.cumsum(np.hypot(np.diff(fine), np.diff(np.interp(fine, x, half))))]
+    )
+    np.testing.assert_allclose(np.diff(np.interp(xs, fine, along)), along[-1] / 6, rtol=1e-6)
     for i, sec in enumerate(pts.reshape(stations, per, 3)):
         h = float(np.interp(xs[i], x, half))
         np.testing.assert_allclose(sec[:, 0], xs[i], rtol=0, atol=1e-12)
@@ -242,14 +249,35 @@ def test_target_surface_cross_sections_are_elastica_across_the_chord(q):
         np.testing.assert_allclose(sec[::-1, 2], sec[:, 2], atol=1e-9)
 
 
-def test_target_surface_skips_stations_of_zero_width():
+def test_target_surface_closes_where_the_width_ends_and_skips_farther_zero_width():
     x = np.array([0.0, 10.0, 20.0, 30.0])
     upper = np.column_stack([x, [0.0, 0.0, 4.0, 0.0]])  # no width over x in [0, 10]
     pts = target_surface(upper, upper, M_ROUND, stations=9, per_ribbon=5)
-    xs = np.linspace(0.0, 30.0, 11)[1:-1]
-    wide = xs[np.interp(xs, x, upper[:, 1]) > 0]
-    np.testing.assert_array_equal(np.unique(pts[:, 0]), wide)
-    assert len(pts) == 5 * wide.size
+    xs = np.unique(pts[:, 0])
+    half = np.interp(xs, x, upper[:, 1])
+    # one closing station of zero width on either side of the part with width
+    assert np.sum(half == 0.0) == 2 and xs[-1] == 30.0 and xs[0] < 10.0
+    assert half[0] == 0.0 and half[1] > 0.0 and np.all(half[1:-1] > 0.0)
+    np.testing.assert_array_equal(pts[pts[:, 0] == xs[0]], np.tile([xs[0], 0.0, 0.0], (5, 1)))
+    assert len(pts) == 5 * xs.size
+
+
+def test_target_surface_reaches_a_round_ends_tip():
+    """A half-disc outline (a round end each side): the sampled surface converges to
+    the surface of many more stations, tip included (interior stations alone
+    left a 1/61 of the length open at each end, the steepest part of the end)."""
+    from kirigami_cli.geometry.point_search import directed_hausdorff
+    from kirigami_cli.geometry.sampling import sample_triangles
+
+    r = 12.0
+    t = np.linspace(np.pi, 0.0, 2001)
+    upper = np.column_stack([r * np.cos(t), r * np.sin(t)])
+    upper[[0, -1], 1] = 0.0
+    ours = sample_triangles(*target_surface_mesh(upper, upper, M_ROUND), 0.25)
+    dense = sample_triangles(*target_surface_mesh(upper, upper, M_ROUND, stations=600), 0.25)
+    assert ours[:, 0].min() == -r and ours[:, 0].max() == r
+    gap = max(directed_hausdorff(ours, dense)[0], directed_hausdorff(dense, ours)[0])
+    assert gap < 0.3
 
 
 def test_the_end_floor_of_a_cylinder_is_its_flat_ends_distance_to_the_arch():

@@ -110,30 +110,45 @@ def target_surface_mesh(
     """Triangulate the target surface: at each station an elastica across the chord
     ``2 y(x)``, neighbouring stations joined.
 
+    The stations are spaced evenly along the outline's length, from end to end:
+    where the outline turns towards the axis (a round end), they crowd in x and
+    follow the surface closing to its tip. A station of zero width next to one
+    with width is the point where the surface closes; farther into a stretch of
+    zero width, stations are left out.
+
     Parameters
     ----------
     backbone : ndarray, shape (n, 2)
-        (x, z); only its x-range is used to place stations.
+        (x, z); unused (the surface follows from the outline and ``m``).
     upper : ndarray, shape (k, 2)
         Upper half of the boundary (x, y), x increasing.
     m : float
         Elastica parameter of the cross-sections.
+    stations : int
+        Stations from end to end (at least 2).
 
     Returns
     -------
-    vertices : ndarray, shape (stations * per_ribbon, 3)
-        Station by station (stations where ``y(x) <= 0`` left out).
+    vertices : ndarray, shape (kept * per_ribbon, 3)
+        Station by station.
     faces : ndarray of int, shape (f, 3)
     """
     del backbone
-    xs = np.linspace(upper[0, 0], upper[-1, 0], stations + 2)[1:-1]
-    half = np.interp(xs, upper[:, 0], upper[:, 1])
+    if stations < 2:
+        raise ValueError(f"stations must be >= 2 (got {stations!r})")
+    xs = _stations_along(upper, stations)
+    half = np.maximum(np.interp(xs, upper[:, 0], upper[:, 1]), 0.0)
+    wide = half > 0
+    closing = ~wide & (np.r_[wide[1:], False] | np.r_[False, wide[:-1]])
     s_unit = np.linspace(-0.5, 0.5, per_ribbon)
     rows, kept = [], []
     for k, (x, h) in enumerate(zip(xs, half, strict=True)):
-        if h <= 0:
+        if wide[k]:
+            rows.append(_section(x, h, m, s_unit))
+        elif closing[k]:
+            rows.append(np.tile([x, 0.0, 0.0], (per_ribbon, 1)))
+        else:
             continue
-        rows.append(_section(x, h, m, s_unit))
         kept.append(k)
     verts = np.vstack(rows)
     faces = []
@@ -147,6 +162,16 @@ def target_surface_mesh(
         faces.append(np.column_stack([i, j + 1, j]))
     tri = np.vstack(faces) if faces else np.zeros((0, 3), dtype=np.int64)
     return verts, tri
+
+
+def _stations_along(upper: np.ndarray, count: int) -> np.ndarray:
+    """x of ``count`` stations spaced evenly along the half outline ``upper`` (k, 2),
+    both ends included, distinct and increasing (mm)."""
+    step = np.hypot(np.diff(upper[:, 0]), np.diff(upper[:, 1]))
+    along = np.concatenate([[0.0], np.cumsum(step)])
+    xs = np.interp(np.linspace(0.0, along[-1], count), along, upper[:, 0])
+    # a stretch of the outline across x (a grip edge's side) gives one station
+    return np.unique(xs)
 
 
 def target_surface(
