@@ -215,7 +215,10 @@ def test_a_correction_checks_the_energy_optimum_and_its_corrected_sheet(setup, c
     shape, mp, build, kwargs = setup
     plain = refine(shape, mp.outline, mp.eps_re, build, **CORRECTED_BUDGET, **kwargs)
     result, calls = corrected
-    assert result.accurate_evaluations == len(calls) == 2
+    # two rounds' solves, then the start's (the result is not the start)
+    assert result.accurate_evaluations == 2 and len(calls) == 3
+    assert calls[2][1] == mp.eps_re and not result.kept_start
+    np.testing.assert_array_equal(calls[2][0].outline, build(mp.outline).outline)
     # the correcting model first sees the energy model's optimum
     np.testing.assert_array_equal(calls[0][0].outline, plain.precursor.outline)
     assert calls[0][1] == plain.strain
@@ -372,7 +375,7 @@ def test_correction_rounds_go_on_from_the_kept_sheet_until_one_does_not_improve(
     assert refine_module.CORRECTION_ROUNDS >= 2
     result, calls = _corrected_less_stretched(setup)
     accurate = result.history[2:]
-    assert result.accurate_evaluations == len(calls) == len(accurate) == 3
+    assert result.accurate_evaluations == len(accurate) == 3 and len(calls) == 4
     # round 1 improved and was kept; round 2, from it, did not and stopped the loop
     assert accurate[1] < accurate[0] and not accurate[2] < accurate[1]
     assert result.verification.error.score == accurate[1]
@@ -391,7 +394,7 @@ def test_correction_rounds_go_on_from_the_kept_sheet_until_one_does_not_improve(
 def test_correction_rounds_stop_at_their_limit(setup, monkeypatch):
     monkeypatch.setattr(refine_module, "CORRECTION_ROUNDS", 1)
     result, calls = _corrected_less_stretched(setup)
-    assert len(calls) == result.accurate_evaluations == 2
+    assert result.accurate_evaluations == 2 and len(calls) == 3  # and the start's
     assert result.precursor is calls[1][0]  # the one round improved, and is kept
 
 
@@ -416,8 +419,9 @@ def test_a_round_may_trade_outline_back_up_to_the_uncorrected_optimums(setup):
     shape, mp, build, kwargs = setup
     # (surface %, outline mm) the correcting stand-in reports, call by call: the
     # energy optimum, then rounds 1 (better), 2 (closer, outline up but within the
-    # optimum's 5 mm: kept), 3 (closer still, outline past 5 mm: not kept)
-    reports = iter([(10.0, 5.0), (9.0, 3.0), (8.0, 4.0), (7.0, 6.0)])
+    # optimum's 5 mm: kept), 3 (closer still, outline past 5 mm: not kept), then
+    # the start (farther: the refined sheet stays)
+    reports = iter([(10.0, 5.0), (9.0, 3.0), (8.0, 4.0), (7.0, 6.0), (20.0, 9.0)])
     calls = []
 
     class Reported:
@@ -439,3 +443,59 @@ def test_a_round_may_trade_outline_back_up_to_the_uncorrected_optimums(setup):
     assert result.history[2:] == (10.0, 9.0, 8.0, 7.0)
     assert result.verification.error.score == 8.0
     assert result.precursor is calls[2]
+    assert result.start_accurate == 20.0 and not result.kept_start
+
+
+@pytest.mark.parametrize(
+    ("at_start", "kept_start"),
+    [((12.0, 6.0), False), ((8.5, 3.0), True), ((9.5, 2.0), True), ((9.0, 4.0), True)],
+)
+def test_the_start_is_kept_where_the_correcting_model_finds_it_better(setup, at_start, kept_start):
+    """After the rounds, the start is checked by the correcting model too: the
+    refined sheet (9 %, outline 3 mm) is kept only if it is closer than the start
+    there, its outline error no higher; a tie goes to the start."""
+    from types import SimpleNamespace
+
+    shape, mp, build, kwargs = setup
+    # the energy optimum, round 1 (kept), round 2 (no closer: stops), the start
+    reports = iter([(10.0, 5.0), (9.0, 3.0), (9.5, 3.0), at_start])
+    calls = []
+
+    class Reported:
+        def __init__(self, real, score, outline):
+            self.real = real
+            self.model = "stand-in"
+            self.error = SimpleNamespace(score=score, boundary_max=outline)
+
+        def __getattr__(self, name):
+            return getattr(self.real, name)
+
+    def stand_in(precursor, eps):
+        calls.append(precursor)
+        return Reported(verify(shape, precursor, 0.9 * eps, **kwargs), *next(reports))
+
+    result = refine(
+        shape, mp.outline, mp.eps_re, build, **CORRECTED_BUDGET, **kwargs, correct_with=stand_in
+    )
+    assert len(calls) == 4 and result.start_accurate == at_start[0]
+    assert result.kept_start is kept_start
+    chosen = calls[3] if kept_start else calls[1]
+    assert result.precursor is chosen
+    assert result.verification.error.score == (at_start[0] if kept_start else 9.0)
+    if kept_start:
+        assert result.strain == mp.eps_re
+    notes = refine_module.refine_notes(result, "stand-in")
+    assert notes[1].endswith(
+        "the best of them lost to the affine start (below)"
+        if kept_start
+        else "kept round 1's sheet"
+    )
+    assert notes[2] == (
+        f"the affine start in the stand-in model (one more solve): {at_start[0]:.2f} % "
+        "of length: "
+        + (
+            "closer than the refined sheet, or its outline error lower: kept the start"
+            if kept_start
+            else "the refined sheet is closer, its outline error no higher: kept it"
+        )
+    )

@@ -33,9 +33,13 @@ the accurate model checks the result, which is kept only if it is better there
 (closer to the target than the last kept sheet, its outline error no higher than
 the uncorrected optimum's); from a kept sheet the next round corrects again with
 the defect measured there, up to ``CORRECTION_ROUNDS``, stopping at the first
-round that does not improve.
+round that does not improve. Last, where the result is not the start, the
+accurate model checks the start as well and the start is returned unless the
+result beats it there (lower surface distance, outline error no higher): so
+optimize is never worse than its start in the model that verifies it.
 Each search costs energy-model solves (a few ms); each round one solve of the
-accurate model (seconds to minutes), the energy optimum's check one more.
+accurate model (seconds to minutes), the energy optimum's check one more, the
+start's another.
 """
 
 from __future__ import annotations
@@ -87,7 +91,13 @@ class Refinement:
     evaluations : int
         Energy-model solves spent.
     accurate_evaluations : int
-        Solves of the correcting model (0 without a correction).
+        Solves of the correcting model in the rounds (0 without a correction).
+    start_accurate : float or None
+        The correcting model's surface distance of the start (% of length), where
+        it was checked: with a correction, whenever the result is not the start.
+    kept_start : bool
+        The start came out better in the correcting model than the result, and
+        was returned instead.
     """
 
     precursor: Precursor = field(repr=False)
@@ -96,6 +106,8 @@ class Refinement:
     history: tuple[float, ...]
     evaluations: int
     accurate_evaluations: int = 0
+    start_accurate: float | None = None
+    kept_start: bool = False
 
 
 def _hats(x: np.ndarray, nodes: np.ndarray) -> np.ndarray:
@@ -311,7 +323,22 @@ def refine(
             break
         kept = (corrected[0], corrected[1], check_corrected)
         p_at, energy_at = p_next, corrected[2]
-    return Refinement(*kept, history, evaluations[0], len(history) - first_accurate)
+    rounds = len(history) - first_accurate
+    if kept[0] is start:
+        return Refinement(*kept, history, evaluations[0], rounds)
+    # The energy model found this sheet better than the start, and the rounds kept
+    # it only against the uncorrected optimum: the accurate model may still put the
+    # start nearer the target (the droplet held by jaws). One more solve settles it.
+    progress.report("optimize: checking the start with the accurate model")
+    try:
+        at_start = correct_with(start, strain)
+    except ConvergenceError:
+        return Refinement(*kept, history, evaluations[0], rounds)
+    if better(kept[2], at_start):
+        return Refinement(*kept, history, evaluations[0], rounds, at_start.error.score)
+    return Refinement(
+        start, strain, at_start, history, evaluations[0], rounds, at_start.error.score, True
+    )
 
 
 def refine_notes(result, verify_model: str) -> list[str]:
@@ -336,8 +363,14 @@ def refine_notes(result, verify_model: str) -> list[str]:
     accurate = history[len(searched) :]
     if len(accurate) > 1:
         rounds = len(accurate) - 1
-        kept = [i for i, h in enumerate(accurate) if h == result.verification.error.score][-1]
-        which = f"kept round {kept}'s sheet" if kept else "none better: kept the uncorrected sheet"
+        if result.kept_start:
+            which = "the best of them lost to the affine start (below)"
+        else:
+            score = result.verification.error.score
+            kept = [i for i, h in enumerate(accurate) if h == score][-1]
+            which = (
+                f"kept round {kept}'s sheet" if kept else "none better: kept the uncorrected sheet"
+            )
         notes.append(
             f"corrected against the {verify_model} model (defect correction, {rounds} "
             f"round{'s' if rounds > 1 else ''}, {len(accurate)} solves): surface distance "
@@ -348,5 +381,15 @@ def refine_notes(result, verify_model: str) -> list[str]:
         notes.append(
             f"the {verify_model} model's correction could not be laid out: surface "
             f"distance {accurate[0]:.2f} % of length in that model, uncorrected"
+        )
+    if result.start_accurate is not None:
+        notes.append(
+            f"the affine start in the {verify_model} model (one more solve): "
+            f"{result.start_accurate:.2f} % of length: "
+            + (
+                "closer than the refined sheet, or its outline error lower: kept the start"
+                if result.kept_start
+                else "the refined sheet is closer, its outline error no higher: kept it"
+            )
         )
     return notes
