@@ -20,7 +20,7 @@ def _brute(a: np.ndarray, b: np.ndarray) -> tuple[float, int]:
     return float(d.max()), int(np.argmax(d))
 
 
-@settings(max_examples=40, deadline=None)
+@settings(max_examples=40, deadline=None, derandomize=True)
 @given(st.integers(1, 60), st.integers(1, 60), st.integers(2, 3), st.integers(0, 2**31 - 1))
 def test_hausdorff_is_the_brute_force_distance(p, q, dims, seed):
     rng = np.random.default_rng(seed)

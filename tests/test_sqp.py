@@ -6,7 +6,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 from conftest import DESIGNS
-from hypothesis import given, settings
+from hypothesis import example, given, settings
 from hypothesis import strategies as st
 from scipy import optimize
 
@@ -77,11 +77,14 @@ def test_iteration_limit_is_reported_as_a_failure():
     assert "iteration limit" in res.message
 
 
-@settings(max_examples=30, deadline=None)
+@settings(max_examples=30, deadline=None, derandomize=True)
 @given(
     st.integers(min_value=0, max_value=2**32 - 1),
     st.integers(min_value=2, max_value=6),
 )
+# as many constraints held as unknowns, and a third violated: the active-set loop
+# cycled (the violated one added, then dropped) until it swapped it in
+@example(seed=29480827, n=2)
 def test_random_convex_problems_match_slsqp(seed, n):
     """A random strictly convex quadratic with a linear equality and random linear
     inequalities (feasible at 0): the same optimum as scipy's SLSQP."""

@@ -160,7 +160,9 @@ def _subproblem(hess, g, ce, ae, ci, ai, active):
 
     An active-set loop on the KKT equations, started from the last iteration's
     active inequalities: drop the most negative multiplier, add the most violated
-    inequality, until neither is left (or the loop would cycle).
+    inequality, until neither is left (or the loop would cycle). Where as many
+    constraints are held as there are unknowns, the violated one comes in for
+    one of them instead.
 
     Returns
     -------
@@ -171,8 +173,8 @@ def _subproblem(hess, g, ce, ae, ci, ai, active):
     active : ndarray of int
         The inequalities held at equality.
     """
-    n, m_i = g.size, ci.size
     work = list(active)
+    n, m_i = g.size, ci.size
     seen = set()
     lam_i = np.zeros(m_i)
     for _ in range(2 * m_i + 2):
@@ -190,11 +192,33 @@ def _subproblem(hess, g, ce, ae, ci, ai, active):
         slack = ci + ai @ step
         slack[work] = np.inf
         if m_i and np.min(slack) < -_FEASIBILITY_TOL:
-            work.append(int(np.argmin(slack)))
+            violated = int(np.argmin(slack))
+            if ce.size + len(work) >= n:
+                # as many constraints held as unknowns: the violated one can only
+                # come in for one of them (a vertex), the swap that solves it
+                swapped = _swap_in(hess, g, ce, ae, ci, ai, work, violated)
+                if swapped is not None:
+                    work = swapped
+                    continue
+            work.append(violated)
             continue
         break
     lam_i[work] = lam_w
     return step, lam_e, lam_i, np.array(sorted(work), dtype=int)
+
+
+def _swap_in(hess, g, ce, ae, ci, ai, work, violated):
+    """A working set with ``violated`` in place of one of ``work`` whose step
+    meets the linearised inequalities with multipliers >= 0, or None."""
+    n = g.size
+    for out in work:
+        trial = [w for w in work if w != out] + [violated]
+        step, lam = _kkt(hess, g, np.vstack([ae, ai[trial]]), np.concatenate([ce, ci[trial]]), n)
+        slack = ci + ai @ step
+        slack[trial] = np.inf
+        if np.min(lam[ce.size :]) >= 0.0 and np.min(slack) >= -_FEASIBILITY_TOL:
+            return trial
+    return None
 
 
 def _kkt(hess, g, rows, rhs, n):
