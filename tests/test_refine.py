@@ -499,3 +499,34 @@ def test_the_start_is_kept_where_the_correcting_model_finds_it_better(setup, at_
             else "the refined sheet is closer, its outline error no higher: kept it"
         )
     )
+
+
+def test_no_second_check_of_the_start_where_the_rounds_began_from_it(setup, monkeypatch):
+    """Where the energy search keeps the start, the correcting model's first solve
+    is the start's, and a kept round has already beaten it there: no extra solve."""
+    from types import SimpleNamespace
+
+    shape, mp, build, kwargs = setup
+    monkeypatch.setattr(refine_module, "GRID_OFFSETS", 1)  # no slide of the grid
+    reports = iter([(10.0, 5.0), (9.0, 4.0), (9.5, 4.0)])
+    calls = []
+
+    class Reported:
+        def __init__(self, real, score, outline):
+            self.real = real
+            self.model = "stand-in"
+            self.error = SimpleNamespace(score=score, boundary_max=outline)
+
+        def __getattr__(self, name):
+            return getattr(self.real, name)
+
+    def stand_in(precursor, eps):
+        calls.append(precursor)
+        return Reported(verify(shape, precursor, 0.9 * eps, **kwargs), *next(reports))
+
+    budget = {"nodes": 2, "max_evaluations": 8}  # too small to improve on the start
+    result = refine(shape, mp.outline, mp.eps_re, build, **budget, **kwargs, correct_with=stand_in)
+    assert len(result.history) == 1 + 3  # the start only in the energy model
+    np.testing.assert_array_equal(calls[0].outline, build(mp.outline).outline)
+    assert len(calls) == 3 and result.precursor is calls[1]
+    assert result.start_accurate is None and not result.kept_start

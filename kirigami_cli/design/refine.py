@@ -33,9 +33,9 @@ the accurate model checks the result, which is kept only if it is better there
 (closer to the target than the last kept sheet, its outline error no higher than
 the uncorrected optimum's); from a kept sheet the next round corrects again with
 the defect measured there, up to ``CORRECTION_ROUNDS``, stopping at the first
-round that does not improve. Last, where the result is not the start, the
-accurate model checks the start as well and the start is returned unless the
-result beats it there (lower surface distance, outline error no higher): so
+round that does not improve. Last, where the energy search moved away from the
+start, the accurate model checks the start as well and the start is returned
+unless the result beats it there (lower surface distance, outline error no higher): so
 optimize is never worse than its start in the model that verifies it.
 Each search costs energy-model solves (a few ms); each round one solve of the
 accurate model (seconds to minutes), the energy optimum's check one more, the
@@ -94,7 +94,8 @@ class Refinement:
         Solves of the correcting model in the rounds (0 without a correction).
     start_accurate : float or None
         The correcting model's surface distance of the start (% of length), where
-        it was checked: with a correction, whenever the result is not the start.
+        it was checked on its own: with a correction, whenever the energy search
+        moved away from the start and a sheet other than the start came out.
     kept_start : bool
         The start came out better in the correcting model than the result, and
         was returned instead.
@@ -324,7 +325,8 @@ def refine(
         kept = (corrected[0], corrected[1], check_corrected)
         p_at, energy_at = p_next, corrected[2]
     rounds = len(history) - first_accurate
-    if kept[0] is start:
+    if kept[0] is start or pre is start:
+        # the start is the result, or the rounds began from it (checked above)
         return Refinement(*kept, history, evaluations[0], rounds)
     # The energy model found this sheet better than the start, and the rounds kept
     # it only against the uncorrected optimum: the accurate model may still put the
