@@ -83,6 +83,33 @@ def run(setup):
     return result, builds, verifies
 
 
+class _Reported:
+    """A verification whose surface distance and outline error are scripted; its
+    shape (apexes, outline) is the real prediction's."""
+
+    def __init__(self, real, score, outline):
+        from types import SimpleNamespace
+
+        self.real = real
+        self.model = "stand-in"
+        self.error = SimpleNamespace(score=score, boundary_max=outline)
+
+    def __getattr__(self, name):
+        return getattr(self.real, name)
+
+
+def _scripted(shape, kwargs, reports):
+    """A correcting stand-in (the energy model at 0.9 eps) that reports the
+    ``(surface %, outline mm)`` of ``reports`` call by call; and its calls."""
+    calls, scripted = [], iter(reports)
+
+    def stand_in(precursor, eps):
+        calls.append(precursor)
+        return _Reported(verify(shape, precursor, 0.9 * eps, **kwargs), *next(scripted))
+
+    return stand_in, calls
+
+
 def _start_score(setup):
     shape, mp, build, kwargs = setup
     return verify(shape, build(mp.outline), mp.eps_re, **kwargs).error.score
@@ -414,28 +441,14 @@ def test_a_round_may_trade_outline_back_up_to_the_uncorrected_optimums(setup):
     """A round is kept when its surface distance falls below the last kept sheet's,
     even if its outline error rises, so long as it stays within the uncorrected
     optimum's: the sheet the user would get without the correction."""
-    from types import SimpleNamespace
-
     shape, mp, build, kwargs = setup
     # (surface %, outline mm) the correcting stand-in reports, call by call: the
     # energy optimum, then rounds 1 (better), 2 (closer, outline up but within the
     # optimum's 5 mm: kept), 3 (closer still, outline past 5 mm: not kept), then
     # the start (farther: the refined sheet stays)
-    reports = iter([(10.0, 5.0), (9.0, 3.0), (8.0, 4.0), (7.0, 6.0), (20.0, 9.0)])
-    calls = []
-
-    class Reported:
-        def __init__(self, real, score, outline):
-            self.real = real
-            self.model = "stand-in"
-            self.error = SimpleNamespace(score=score, boundary_max=outline)
-
-        def __getattr__(self, name):  # the shape itself is the real prediction's
-            return getattr(self.real, name)
-
-    def stand_in(precursor, eps):
-        calls.append(precursor)
-        return Reported(verify(shape, precursor, 0.9 * eps, **kwargs), *next(reports))
+    stand_in, calls = _scripted(
+        shape, kwargs, [(10.0, 5.0), (9.0, 3.0), (8.0, 4.0), (7.0, 6.0), (20.0, 9.0)]
+    )
 
     result = refine(
         shape, mp.outline, mp.eps_re, build, **CORRECTED_BUDGET, **kwargs, correct_with=stand_in
@@ -454,25 +467,9 @@ def test_the_start_is_kept_where_the_correcting_model_finds_it_better(setup, at_
     """After the rounds, the start is checked by the correcting model too: the
     refined sheet (9 %, outline 3 mm) is kept only if it is closer than the start
     there, its outline error no higher; a tie goes to the start."""
-    from types import SimpleNamespace
-
     shape, mp, build, kwargs = setup
     # the energy optimum, round 1 (kept), round 2 (no closer: stops), the start
-    reports = iter([(10.0, 5.0), (9.0, 3.0), (9.5, 3.0), at_start])
-    calls = []
-
-    class Reported:
-        def __init__(self, real, score, outline):
-            self.real = real
-            self.model = "stand-in"
-            self.error = SimpleNamespace(score=score, boundary_max=outline)
-
-        def __getattr__(self, name):
-            return getattr(self.real, name)
-
-    def stand_in(precursor, eps):
-        calls.append(precursor)
-        return Reported(verify(shape, precursor, 0.9 * eps, **kwargs), *next(reports))
+    stand_in, calls = _scripted(shape, kwargs, [(10.0, 5.0), (9.0, 3.0), (9.5, 3.0), at_start])
 
     result = refine(
         shape, mp.outline, mp.eps_re, build, **CORRECTED_BUDGET, **kwargs, correct_with=stand_in
@@ -504,25 +501,9 @@ def test_the_start_is_kept_where_the_correcting_model_finds_it_better(setup, at_
 def test_no_second_check_of_the_start_where_the_rounds_began_from_it(setup, monkeypatch):
     """Where the energy search keeps the start, the correcting model's first solve
     is the start's, and a kept round has already beaten it there: no extra solve."""
-    from types import SimpleNamespace
-
     shape, mp, build, kwargs = setup
     monkeypatch.setattr(refine_module, "GRID_OFFSETS", 1)  # no slide of the grid
-    reports = iter([(10.0, 5.0), (9.0, 4.0), (9.5, 4.0)])
-    calls = []
-
-    class Reported:
-        def __init__(self, real, score, outline):
-            self.real = real
-            self.model = "stand-in"
-            self.error = SimpleNamespace(score=score, boundary_max=outline)
-
-        def __getattr__(self, name):
-            return getattr(self.real, name)
-
-    def stand_in(precursor, eps):
-        calls.append(precursor)
-        return Reported(verify(shape, precursor, 0.9 * eps, **kwargs), *next(reports))
+    stand_in, calls = _scripted(shape, kwargs, [(10.0, 5.0), (9.0, 4.0), (9.5, 4.0)])
 
     budget = {"nodes": 2, "max_evaluations": 8}  # too small to improve on the start
     result = refine(shape, mp.outline, mp.eps_re, build, **budget, **kwargs, correct_with=stand_in)
