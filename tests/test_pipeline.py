@@ -407,3 +407,29 @@ def test_the_readmes_short_example_designs_cleanly(write_target):
     assert design.warnings == ()
     assert design.mapping.eps_re == pytest.approx(0.268, abs=5e-4)
     assert len(design.precursor.ribbons) == 14
+
+
+def test_auto_solves_no_sheet_twice_in_the_correcting_model(monkeypatch, small_optimize):
+    """Optimize starts from the affine sheet, which auto has already verified with
+    the correcting model: that check is reused, so no sheet is solved twice (a
+    stand-in, the energy model at 0.9 eps, takes the 3D model's place)."""
+    from kirigami_cli.design import verify as verify_module
+
+    real = verify_module.verify
+    solves = []
+
+    def stand_in(shape, precursor, eps, model="energy", grip=None, grip_size=None, **kw):
+        if model != "shell":
+            return real(shape, precursor, eps, model=model, grip=grip, grip_size=grip_size, **kw)
+        solves.append(pipeline._sheet_key(precursor, eps))
+        return real(shape, precursor, 0.9 * eps, **kw)
+
+    monkeypatch.setattr(verify_module, "verify", stand_in)
+    target = load_target(DROPLET)
+    design = make_design(target, _opts(method="auto", tolerance=0.01, verify_model="shell"))
+    tried = [t["method"] for t in design.report["methods_tried"]]
+    assert tried == ["affine", "local", "optimize"]
+    mp = affine_mapping(target)
+    start = pipeline._builder(target, mp.outline)(mp.outline)
+    assert solves.count(pipeline._sheet_key(start, mp.eps_re)) == 1 and len(solves) >= 3
+    assert len(set(solves)) == len(solves)

@@ -273,8 +273,12 @@ def verify_design(design: Design, boundary_samples: int = BOUNDARY_SAMPLES):
     )
 
 
-def _run_method(target: Target, method: str, opts: Options):
+def _run_method(target: Target, method: str, opts: Options, solved: dict | None = None):
     """One inverse method: (mapping, precursor, verification or None, notes).
+
+    ``solved`` holds verifications by sheet and strain (:func:`_sheet_key`) across
+    the methods of one design: optimize's correcting model does not solve again
+    a sheet the affine method's check already has (its start).
 
     Raises :class:`MethodRefused` if the method's mapping does not exist for the
     target (or needs too little strain); other failures (fabrication, the forward
@@ -303,6 +307,9 @@ def _run_method(target: Target, method: str, opts: Options):
         if opts.verify_model != "energy":
 
             def correct_with(precursor, eps):
+                key = _sheet_key(precursor, eps)
+                if solved is not None and key in solved:
+                    return solved[key]
                 return verify(
                     shape,
                     precursor,
@@ -343,7 +350,19 @@ def _run_method(target: Target, method: str, opts: Options):
         grip_size=opts.grip_size,
         **kwargs,
     )
+    if solved is not None and opts.verify_model != "energy":
+        solved[_sheet_key(precursor, mapping.eps_re)] = check
     return mapping, precursor, check, notes
+
+
+def _sheet_key(precursor, eps: float) -> bytes:
+    """A sheet (outline and slits) at a strain as bytes: equal only for equal ones."""
+    slits = np.array([(s.x, s.y_start, s.y_end) for s in precursor.slits], dtype=float)
+    return (
+        np.asarray(precursor.outline, dtype=float).tobytes()
+        + slits.tobytes()
+        + (np.float64(eps).tobytes())
+    )
 
 
 def _auto(target: Target, opts: Options) -> Design:
@@ -355,11 +374,12 @@ def _auto(target: Target, opts: Options) -> Design:
     """
     tried: list[dict] = []
     candidates: list[tuple] = []
+    solved: dict = {}  # the methods' checks by sheet: optimize starts at affine's
     for method in ("affine", "local", "optimize"):
         progress.report(f"auto: trying {method}")
         try:
             mapping, precursor, check, notes = _run_method(
-                target, method, replace(opts, verify=True)
+                target, method, replace(opts, verify=True), solved
             )
         except (MethodRefused, ConvergenceError) as exc:
             # the method cannot handle the target, or its verification did not
