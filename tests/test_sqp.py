@@ -85,6 +85,9 @@ def test_iteration_limit_is_reported_as_a_failure():
 # as many constraints held as unknowns, and a third violated: the active-set loop
 # cycled (the violated one added, then dropped) until it swapped it in
 @example(seed=29480827, n=2)
+# more inequalities held than unknowns allow (3 and an equality in 3 unknowns):
+# solved by trying every working set
+@example(seed=3139, n=3)
 def test_random_convex_problems_match_slsqp(seed, n):
     """A random strictly convex quadratic with a linear equality and random linear
     inequalities (feasible at 0): the same optimum as scipy's SLSQP."""

@@ -203,8 +203,45 @@ def _subproblem(hess, g, ce, ae, ci, ai, active):
             work.append(violated)
             continue
         break
+    if ce.size + len(work) > n:
+        # more constraints held than unknowns: the loop has no KKT point to offer;
+        # where the working sets are few (small problems only), try them all
+        found = _every_working_set(hess, g, ce, ae, ci, ai)
+        if found is not None:
+            return found
     lam_i[work] = lam_w
     return step, lam_e, lam_i, np.array(sorted(work), dtype=int)
+
+
+#: Most working sets :func:`_every_working_set` tries.
+_MAX_WORKING_SETS = 256
+
+
+def _every_working_set(hess, g, ce, ae, ci, ai):
+    """The subproblem's KKT point by trying every working set of at most
+    ``n - m_e`` inequalities, fewest first, or None (none found, or too many sets)."""
+    from itertools import combinations
+    from math import comb
+
+    n, m_i = g.size, ci.size
+    sizes = range(0, max(0, n - ce.size) + 1)
+    if sum(comb(m_i, k) for k in sizes) > _MAX_WORKING_SETS:
+        return None
+    for k in sizes:
+        for work in combinations(range(m_i), k):
+            work = list(work)
+            rows = np.vstack([ae, ai[work]]) if work else ae
+            step, lam = _kkt(hess, g, rows, np.concatenate([ce, ci[work]]), n)
+            slack = ci + ai @ step
+            slack[work] = np.inf
+            lam_w = lam[ce.size :]
+            if (not lam_w.size or np.min(lam_w) >= 0.0) and (
+                not m_i or np.min(slack) >= -_FEASIBILITY_TOL
+            ):
+                lam_i = np.zeros(m_i)
+                lam_i[work] = lam_w
+                return step, lam[: ce.size], lam_i, np.array(work, dtype=int)
+    return None
 
 
 def _swap_in(hess, g, ce, ae, ci, ai, work, violated):
