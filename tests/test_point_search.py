@@ -88,3 +88,16 @@ def test_a_fresh_process_loads_neither_scipy_spatial_nor_scipy_linalg():
     )
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert out.stdout.split("\n")[:2] == ["[]", "True True"]
+
+
+def test_a_private_search_with_other_arguments_falls_back_to_the_public_one(monkeypatch):
+    rng = np.random.default_rng(5)
+    a, b = rng.normal(size=(300, 3)), rng.normal(size=(200, 3))
+    expected = point_search.directed_hausdorff(a, b)
+
+    def other_signature(ar1, ar2, *, rng):
+        raise AssertionError("not called this way")
+
+    monkeypatch.setattr(point_search, "_loaded", {"_hausdorff": other_signature})
+    assert point_search.directed_hausdorff(a, b) == expected
+    assert point_search._loaded["_hausdorff"] is not other_signature

@@ -103,5 +103,11 @@ def directed_hausdorff(a: np.ndarray, b: np.ndarray) -> tuple[float, int]:
     b = np.ascontiguousarray(b, dtype=np.float64)
     if a.ndim != 2 or b.ndim != 2 or a.shape[1] != b.shape[1] or not len(a) or not len(b):
         raise ValueError(f"need two non-empty point sets (p, d), (q, d); got {a.shape}, {b.shape}")
-    dist, index, _ = _search("_hausdorff")(a, b, 0)
+    search = _search("_hausdorff")
+    try:
+        dist, index, _ = search(a, b, 0)
+    except TypeError:
+        # a scipy whose private search takes other arguments: the public function
+        search = _loaded["_hausdorff"] = _public("_hausdorff")
+        dist, index, _ = search(a, b, 0)
     return float(dist), int(index)
