@@ -488,7 +488,7 @@ def test_the_start_is_kept_where_the_correcting_model_finds_it_better(setup, at_
         else "kept round 1's sheet"
     )
     assert notes[2] == (
-        f"the affine start in the stand-in model (one more solve): {at_start[0]:.2f} % "
+        f"the affine start in the stand-in model: {at_start[0]:.2f} % "
         "of length: "
         + (
             "closer than the refined sheet, or its outline error lower: kept the start"

@@ -386,7 +386,7 @@ def refine_notes(result, verify_model: str) -> list[str]:
         )
     if result.start_accurate is not None:
         notes.append(
-            f"the affine start in the {verify_model} model (one more solve): "
+            f"the affine start in the {verify_model} model: "
             f"{result.start_accurate:.2f} % of length: "
             + (
                 "closer than the refined sheet, or its outline error lower: kept the start"
