@@ -207,3 +207,70 @@ def test_a_tie_is_reported_at_its_highest_y_whatever_the_rounding():
         (c,) = ribbon_contacts(*sheet(a, (vb, b[1])), clearance=0.127)
         assert c.gap == pytest.approx(0.05, abs=1e-9)
         assert c.point[1] == pytest.approx(10.0, abs=1e-9)  # the strips run y = 0..10
+
+
+def _brute_force_contacts(vertices, faces, owner, clearance, reach=2):
+    """Every pair of ribbons tested triangle against triangle, no broad phase:
+    {pair: (crosses, gap)}. Crossing by solving each edge-triangle system afresh."""
+    tri = vertices[faces]
+    found = {}
+    ids = np.unique(owner)
+    for a in ids:
+        for b in ids:
+            if not 0 < b - a <= reach:
+                continue
+            ta, tb = tri[owner == a], tri[owner == b]
+            crosses = any(
+                _pierces(s[k], s[(k + 1) % 3], t)
+                for one, other in ((ta, tb), (tb, ta))
+                for s in one
+                for k in range(3)
+                for t in other
+            )
+            gap = np.inf
+            for s in ta:
+                for t in tb:
+                    for p in s:
+                        q = closest_on_triangles(p[None], *(t[i][None] for i in range(3)))
+                        gap = min(gap, float(np.linalg.norm(p - q)))
+                    for p in t:
+                        q = closest_on_triangles(p[None], *(s[i][None] for i in range(3)))
+                        gap = min(gap, float(np.linalg.norm(p - q)))
+                    for k in range(3):
+                        for m in range(3):
+                            p, q = closest_between_segments(
+                                s[k][None], s[(k + 1) % 3][None], t[m][None], t[(m + 1) % 3][None]
+                            )
+                            gap = min(gap, float(np.linalg.norm(p - q)))
+            if crosses or gap < clearance:
+                found[(int(a), int(b))] = (crosses, gap)
+    return found
+
+
+def _pierces(p0, p1, t) -> bool:
+    system = np.column_stack([p1 - p0, t[0] - t[1], t[0] - t[2]])
+    if abs(np.linalg.det(system)) < 1e-12:
+        return False
+    s, u, v = np.linalg.solve(system, t[0] - p0)
+    eps = 1e-9
+    return eps < s < 1 - eps and u > eps and v > eps and u + v < 1 - eps
+
+
+@settings(max_examples=15, deadline=None, derandomize=True)
+@given(seed=st.integers(0, 2**32 - 1))
+def test_the_search_finds_what_testing_every_pair_of_triangles_finds(seed):
+    # three or four jittered strips close enough to touch, cross, or miss
+    rng = np.random.default_rng(seed)
+    strips = []
+    for k in range(rng.integers(3, 5)):
+        v, f = strip(1.2 * k, rng.uniform(-1.2, 1.2), n=int(rng.integers(2, 7)), length=6.0)
+        strips.append((v + rng.normal(scale=0.3, size=v.shape), f))
+    vertices, faces, owner = sheet(*strips)
+    contacts = ribbon_contacts(vertices, faces, owner, clearance=0.2)
+    expected = _brute_force_contacts(vertices, faces, owner, 0.2)
+    assert [c.ribbons for c in contacts] == sorted(expected)
+    for c in contacts:
+        crosses, gap = expected[c.ribbons]
+        assert c.crossing == crosses
+        if not crosses:
+            assert c.gap == pytest.approx(gap, abs=1e-12)

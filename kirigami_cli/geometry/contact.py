@@ -115,11 +115,16 @@ def ribbon_contacts(
 ) -> list[Contact]:
     """Every pair of ribbons (up to ``reach`` apart) whose mid-surfaces meet.
 
+    All pairs are searched at once: candidate pairs of features (an edge and a
+    triangle, a corner and a triangle, two edges) of different ribbons whose
+    bounding spheres meet come from one k-d tree search each, and are tested
+    together.
+
     Parameters
     ----------
     vertices : ndarray, shape (v, 3)
     faces : ndarray of int, shape (f, 3)
-        The ribbons' triangles only.
+        The ribbons' triangles only; no vertex shared between ribbons.
     owner : ndarray of int, shape (f,)
         The ribbon each triangle belongs to.
     clearance : float
@@ -129,111 +134,156 @@ def ribbon_contacts(
     Returns
     -------
     list of Contact
-        Ordered by ribbon pair.
+        Ordered by ribbon pair. Where two ribbons cross, the point reported is
+        where the first edge of the lower ribbon (then of the upper), in vertex
+        order, pierces the first triangle of the other in face order.
     """
     if not clearance >= 0:
         raise ValueError(f"clearance must be >= 0 (got {clearance!r})")
     vertices = np.asarray(vertices, dtype=float)
-    faces = np.asarray(faces, dtype=np.int64)
-    owner = np.asarray(owner)
-    ids = np.unique(owner)
-    parts = {int(r): faces[owner == r] for r in ids}
-    corners = {r: kd_tree(vertices[np.unique(f)]) for r, f in parts.items()}
-    p = vertices[faces]
-    # triangles farther apart than this cannot cross or touch
-    reach_mm = clearance + float(np.max(np.linalg.norm(p - np.roll(p, 1, axis=1), axis=2)))
-    found = []
-    for a in parts:
-        for b in parts:
-            if not 0 < b - a <= reach:
-                continue
-            near_a = _near(vertices, parts[a], corners[b], reach_mm)
-            if near_a.size == 0:
-                continue
-            near_b = _near(vertices, parts[b], corners[a], reach_mm)
-            hit = _crossing(vertices, near_a, near_b)
-            if hit is None:
-                hit = _crossing(vertices, near_b, near_a)
-            if hit is not None:
-                found.append(Contact((a, b), True, 0.0, _point(hit)))
-                continue
-            if clearance == 0:
-                continue
-            touch = _touch(vertices, near_a, near_b, clearance)
-            if touch is not None:
-                found.append(Contact((a, b), False, touch[0], _point(touch[1])))
-    return found
+    faces = np.asarray(faces, dtype=np.int64).reshape(-1, 3)
+    owner = np.asarray(owner, dtype=np.int64)
+    if len(faces) == 0:
+        return []
+    mesh = _Mesh(vertices, faces, owner, reach)
+    crossings = _crossings(mesh)
+    found = {pair: Contact(pair, True, 0.0, _point(at)) for pair, at in crossings.items()}
+    if clearance > 0:
+        for pair, (gap, at) in _touches(mesh, clearance).items():
+            if pair not in found:
+                found[pair] = Contact(pair, False, gap, _point(at))
+    return [found[pair] for pair in sorted(found)]
 
 
-def _touch(vertices, near_a, near_b, clearance):
-    """(gap, point) where two ribbons' nearby triangles come closer than
-    ``clearance``, or None.
+class _Mesh:
+    """The ribbons' features: triangles, their corners and their edges, each
+    with the ribbon it belongs to."""
+
+    def __init__(self, vertices, faces, owner, reach):
+        self.vertices, self.faces, self.owner, self.reach = vertices, faces, owner, reach
+        self.tri = vertices[faces]  # (f, 3, 3)
+        self.centre = self.tri.mean(axis=1)
+        self.radii = np.linalg.norm(self.tri - self.centre[:, None, :], axis=2).max(axis=1)
+        self.radius = float(self.radii.max())
+        self.vertex_owner = np.full(len(vertices), -1, dtype=np.int64)
+        self.vertex_owner[faces.ravel()] = np.repeat(owner, 3)
+        self.corners = np.unique(faces)
+        self.edges = _edges(faces)
+        self.edge_owner = self.vertex_owner[self.edges[:, 0]]
+        e0, e1 = vertices[self.edges[:, 0]], vertices[self.edges[:, 1]]
+        self.mid = 0.5 * (e0 + e1)
+        self.halves = 0.5 * np.linalg.norm(e1 - e0, axis=1)
+        self.half_edge = float(self.halves.max())
+
+    def apart(self, owner_a: np.ndarray, owner_b: np.ndarray) -> np.ndarray:
+        """Where two features' ribbons differ, by at most ``reach``."""
+        gap = np.abs(owner_a - owner_b)
+        return (gap > 0) & (gap <= self.reach)
+
+    def meet(self, a, b, i, j, radius_a, radius_b, owner_a, owner_b):
+        """Of the candidate pairs (i, j) of features centred at ``a`` and ``b``,
+        those of different ribbons (:meth:`apart`) whose bounding spheres, of radii
+        ``radius_a`` and ``radius_b``, meet."""
+        keep = self.apart(owner_a[i], owner_b[j])
+        i, j = i[keep], j[keep]
+        gap = np.linalg.norm(a[i] - b[j], axis=1)
+        keep = gap <= (radius_a[i] + radius_b[j]) * (1 + 1e-9)
+        return i[keep], j[keep]
+
+
+def _crossings(mesh: _Mesh) -> dict[tuple[int, int], np.ndarray]:
+    """The first point where each pair of ribbons crosses: an edge of one pierces
+    a triangle of the other (Moller-Trumbore), of edge-triangle pairs whose
+    bounding spheres meet."""
+    v, edges = mesh.vertices, mesh.edges
+    p0, p1 = v[edges[:, 0]], v[edges[:, 1]]
+    i, j = _pairs_within(mesh.mid, mesh.centre, (mesh.half_edge + mesh.radius) * (1 + 1e-9))
+    i, j = mesh.meet(
+        mesh.mid, mesh.centre, i, j, mesh.halves, mesh.radii, mesh.edge_owner, mesh.owner
+    )
+    tri = mesh.tri[j]
+    d, start = p1[i] - p0[i], p0[i]
+    t0, e1, e2 = tri[:, 0], tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0]
+    h = np.cross(d, e2)
+    det = _dot(e1, h)
+    scale = np.linalg.norm(e1, axis=1) * np.linalg.norm(e2, axis=1) * np.linalg.norm(d, axis=1)
+    ok = np.abs(det) > 1e-12 * scale  # an edge parallel to the triangle does not pierce it
+    inv = np.where(ok, 1.0 / np.where(ok, det, 1.0), 0.0)
+    s = start - t0
+    u = inv * _dot(s, h)
+    q = np.cross(s, e1)
+    w = inv * _dot(d, q)
+    t = inv * _dot(e2, q)
+    # strictly inside both: a shared corner or edge is not a crossing
+    eps = 1e-9
+    hit = ok & (u > eps) & (w > eps) & (u + w < 1 - eps) & (t > eps) & (t < 1 - eps)
+    i, j, at = i[hit], j[hit], (start + t[:, None] * d)[hit]
+    ours, theirs = mesh.edge_owner[i], mesh.owner[j]
+    low, high = np.minimum(ours, theirs), np.maximum(ours, theirs)
+    # edges of the lower ribbon first, each edge in vertex order, then triangles
+    order = np.lexsort((j, edges[i, 1], edges[i, 0], ours != low, high, low))
+    pairs, first = np.unique(np.column_stack([low, high])[order], axis=0, return_index=True)
+    return {(int(a), int(b)): at[order[k]] for (a, b), k in zip(pairs, first, strict=True)}
+
+
+def _touches(mesh: _Mesh, clearance: float) -> dict[tuple[int, int], tuple[float, np.ndarray]]:
+    """(gap, point) of each pair of ribbons that comes closer than ``clearance``.
 
     Two triangles that do not cross are closest at a corner of one against the
     other's face, or at an edge of one against an edge of the other: both are
     measured exactly, so the gap is exact (not sampled).
     """
-    candidates = [
-        _corner_to_face(vertices, ours, theirs, clearance)
-        for ours, theirs in ((near_a, near_b), (near_b, near_a))
-    ]
-    candidates.append(_edge_to_edge(vertices, _edges(near_a), _edges(near_b), clearance))
-    found = [c for c in candidates if c is not None]
-    if not found:
-        return None
-    d = np.array([c[0] for c in found])
-    at = np.array([c[1] for c in found])
-    i = _first_of_ties(d, at)
-    return float(d[i]), at[i]
+    v = mesh.vertices
+    # corner against face: every triangle within the clearance of a corner has
+    # its centre within the clearance plus its radius
+    corners = mesh.corners
+    i, j = _pairs_within(v[corners], mesh.centre, (clearance + mesh.radius) * (1 + 1e-9))
+    reach = np.full(len(v), clearance)
+    i, j = mesh.meet(
+        v, mesh.centre, corners[i], j, reach, mesh.radii, mesh.vertex_owner, mesh.owner
+    )
+    tri = mesh.tri[j]
+    corner_at, face_at = v[i], closest_on_triangles(v[i], tri[:, 0], tri[:, 1], tri[:, 2])
+    corner_owners = (mesh.vertex_owner[i], mesh.owner[j])
+    # edge against edge
+    e = mesh.edges
+    i, j = _pairs_among(mesh.mid, (2.0 * mesh.half_edge + clearance) * (1 + 1e-9))
+    halves = mesh.halves
+    i, j = mesh.meet(
+        mesh.mid, mesh.mid, i, j, halves + clearance, halves, mesh.edge_owner, mesh.edge_owner
+    )
+    on_i, on_j = closest_between_segments(v[e[i, 0]], v[e[i, 1]], v[e[j, 0]], v[e[j, 1]])
+    a = np.concatenate([corner_owners[0], mesh.edge_owner[i]])
+    b = np.concatenate([corner_owners[1], mesh.edge_owner[j]])
+    p, q = np.concatenate([corner_at, on_i]), np.concatenate([face_at, on_j])
+    d = np.linalg.norm(p - q, axis=1)
+    close = d < clearance
+    low, high = np.minimum(a, b)[close], np.maximum(a, b)[close]
+    d, mid = d[close], 0.5 * (p + q)[close]
+    found = {}
+    for pair in sorted(set(zip(low.tolist(), high.tolist(), strict=True))):
+        mine = np.nonzero((low == pair[0]) & (high == pair[1]))[0]
+        k = mine[_first_of_ties(d[mine], mid[mine])]
+        found[pair] = (float(d[k]), mid[k])
+    return found
+
+
+def _dot(u: np.ndarray, w: np.ndarray) -> np.ndarray:
+    return np.einsum("nk,nk->n", u, w)
 
 
 def _pairs_within(a: np.ndarray, b: np.ndarray, radius: float) -> tuple[np.ndarray, np.ndarray]:
     """Index pairs (i, j) with ``|a_i - b_j| <= radius``, points (n, 3) and (m, 3)."""
+    if len(a) == 0 or len(b) == 0:
+        return np.zeros(0, np.int64), np.zeros(0, np.int64)
     pairs = kd_tree(a).sparse_distance_matrix(kd_tree(b), radius, output_type="ndarray")
     return pairs["i"].astype(np.int64), pairs["j"].astype(np.int64)
 
 
-def _corner_to_face(vertices, ours, theirs, clearance):
-    """(distance, midpoint) of the closest corner of ``ours`` to a triangle of
-    ``theirs`` within ``clearance``, or None."""
-    points = vertices[np.unique(ours)]
-    tri = vertices[theirs]  # (f, 3, 3)
-    centre = tri.mean(axis=1)
-    radius = float(np.max(np.linalg.norm(tri - centre[:, None, :], axis=2)))
-    # every triangle within the clearance has its centre within this of the point
-    i, j = _pairs_within(points, centre, (clearance + radius) * (1.0 + 1e-9))
-    if i.size == 0:
-        return None
-    p = points[i]
-    q = closest_on_triangles(p, tri[j, 0], tri[j, 1], tri[j, 2])
-    return _closest_pair(p, q, clearance)
-
-
-def _edge_to_edge(vertices, edges_a, edges_b, clearance):
-    """(distance, midpoint) of the closest pair of edges, one from each set,
-    within ``clearance``, or None."""
-    a0, a1 = vertices[edges_a[:, 0]], vertices[edges_a[:, 1]]
-    b0, b1 = vertices[edges_b[:, 0]], vertices[edges_b[:, 1]]
-    half = 0.5 * max(
-        float(np.max(np.linalg.norm(a1 - a0, axis=1))),
-        float(np.max(np.linalg.norm(b1 - b0, axis=1))),
-    )
-    i, j = _pairs_within(0.5 * (a0 + a1), 0.5 * (b0 + b1), (2.0 * half + clearance) * (1.0 + 1e-9))
-    if i.size == 0:
-        return None
-    p, q = closest_between_segments(a0[i], a1[i], b0[j], b1[j])
-    return _closest_pair(p, q, clearance)
-
-
-def _closest_pair(p, q, clearance):
-    """(distance, midpoint) of the closest of the point pairs ``p``, ``q`` (n, 3)
-    if closer than ``clearance``, else None."""
-    d = np.linalg.norm(p - q, axis=1)
-    mid = 0.5 * (p + q)
-    i = _first_of_ties(d, mid)
-    if d[i] >= clearance:
-        return None
-    return float(d[i]), mid[i]
+def _pairs_among(points: np.ndarray, radius: float) -> tuple[np.ndarray, np.ndarray]:
+    """Index pairs (i, j), i < j, with ``|p_i - p_j| <= radius``, points (n, 3)."""
+    pairs = kd_tree(points).query_pairs(radius, output_type="ndarray").astype(np.int64)
+    return pairs[:, 0], pairs[:, 1]
 
 
 def closest_between_segments(p1, q1, p2, q2):
@@ -312,12 +362,6 @@ def closest_on_triangles(p, a, b, c):
     return out
 
 
-def _near(vertices, faces, tree, reach):
-    """The triangles with a corner within ``reach`` of the points in ``tree``."""
-    d, _ = tree.query(vertices[faces.ravel()], distance_upper_bound=reach)
-    return faces[np.isfinite(d).reshape(-1, 3).any(axis=1)]
-
-
 def _edges(faces: np.ndarray) -> np.ndarray:
     """The triangles' edges, each once, as vertex pairs (e, 2), in lexicographic order."""
     e = np.sort(np.concatenate([faces[:, [0, 1]], faces[:, [1, 2]], faces[:, [2, 0]]]), axis=1)
@@ -329,44 +373,3 @@ def _edges(faces: np.ndarray) -> np.ndarray:
 
 def _point(p: np.ndarray) -> tuple[float, float, float]:
     return (float(p[0]), float(p[1]), float(p[2]))
-
-
-def _crossing(vertices, edges_of, triangles):
-    """First point where an edge of the mesh ``edges_of`` pierces a triangle of
-    ``triangles`` (Moller-Trumbore), or None.
-
-    Only edge-triangle pairs whose bounding spheres meet are tested: the rest
-    cannot cross.
-    """
-    e = _edges(edges_of)
-    p0, p1 = vertices[e[:, 0]], vertices[e[:, 1]]
-    tri = vertices[triangles]  # (n, 3, 3)
-    mid, centre = 0.5 * (p0 + p1), tri.mean(axis=1)
-    reach = 0.5 * np.max(np.linalg.norm(p1 - p0, axis=1)) + np.max(
-        np.linalg.norm(tri - centre[:, None, :], axis=2)
-    )
-    i, j = _pairs_within(mid, centre, reach * (1.0 + 1e-9))
-    if i.size == 0:
-        return None
-    order = np.lexsort((j, i))  # the first edge, then triangle
-    i, j = i[order], j[order]
-    d, start = p1[i] - p0[i], p0[i]
-    t0, e1, e2 = tri[j, 0], tri[j, 1] - tri[j, 0], tri[j, 2] - tri[j, 0]
-    dot = lambda u, v: np.einsum("nk,nk->n", u, v)  # noqa: E731
-    h = np.cross(d, e2)
-    det = dot(e1, h)
-    scale = np.linalg.norm(e1, axis=1) * np.linalg.norm(e2, axis=1) * np.linalg.norm(d, axis=1)
-    ok = np.abs(det) > 1e-12 * scale  # an edge parallel to the triangle does not pierce it
-    inv = np.where(ok, 1.0 / np.where(ok, det, 1.0), 0.0)
-    s = start - t0
-    u = inv * dot(s, h)
-    q = np.cross(s, e1)
-    v = inv * dot(d, q)
-    t = inv * dot(e2, q)
-    # strictly inside both: a shared corner or edge is not a crossing
-    eps = 1e-9
-    hit = ok & (u > eps) & (v > eps) & (u + v < 1 - eps) & (t > eps) & (t < 1 - eps)
-    if not np.any(hit):
-        return None
-    k = int(np.argmax(hit))
-    return start[k] + t[k] * d[k]
