@@ -45,5 +45,6 @@ def sample_triangles(vertices: np.ndarray, faces: np.ndarray, spacing: float) ->
         w = np.column_stack([i[keep], j[keep]]) / k  # weights of corners 1 and 2
         bary = np.column_stack([1.0 - w.sum(axis=1), w])  # (q, 3)
         tri = p[divisions == k]
-        out.append(np.einsum("qc,fcd->fqd", bary, tri).reshape(-1, 3))
+        # (1, q, 3) @ (f, 3, 3): every triangle's corners weighted at once
+        out.append(np.matmul(bary[None], tri).reshape(-1, 3))
     return np.vstack(out)
