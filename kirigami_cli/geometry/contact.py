@@ -160,7 +160,7 @@ class _Mesh:
     with the ribbon it belongs to."""
 
     def __init__(self, vertices, faces, owner, reach):
-        self.vertices, self.faces, self.owner, self.reach = vertices, faces, owner, reach
+        self.vertices, self.owner, self.reach = vertices, owner, reach
         self.tri = vertices[faces]  # (f, 3, 3)
         self.centre = self.tri.mean(axis=1)
         self.radii = np.linalg.norm(self.tri - self.centre[:, None, :], axis=2).max(axis=1)
@@ -269,6 +269,7 @@ def _touches(mesh: _Mesh, clearance: float) -> dict[tuple[int, int], tuple[float
 
 
 def _dot(u: np.ndarray, w: np.ndarray) -> np.ndarray:
+    """Row-wise dot products of (n, 3) arrays."""
     return np.einsum("nk,nk->n", u, w)
 
 
@@ -295,10 +296,9 @@ def closest_between_segments(p1, q1, p2, q2):
     c1, c2 : ndarray, shape (n, 3)
         The closest point on the first and on the second segment.
     """
-    dot = lambda u, v: np.einsum("nk,nk->n", u, v)  # noqa: E731
     d1, d2, r = q1 - p1, q2 - p2, p1 - p2
-    a, e, f = dot(d1, d1), dot(d2, d2), dot(d2, r)
-    c, b = dot(d1, r), dot(d1, d2)
+    a, e, f = _dot(d1, d1), _dot(d2, d2), _dot(d2, r)
+    c, b = _dot(d1, r), _dot(d1, d2)
     denom = a * e - b * b
     # parallel segments (denom ~ 0): any s; take s = 0 and clamp t from it
     parallel = denom <= 1e-12 * a * e
@@ -332,12 +332,11 @@ def closest_on_triangles(p, a, b, c):
     Voronoi regions of the corners, edges and face in turn (Ericson, Real-Time
     Collision Detection, 5.1.5).
     """
-    dot = lambda u, v: np.einsum("nk,nk->n", u, v)  # noqa: E731
     ab, ac, ap = b - a, c - a, p - a
-    d1, d2 = dot(ab, ap), dot(ac, ap)
+    d1, d2 = _dot(ab, ap), _dot(ac, ap)
     bp, cp = p - b, p - c
-    d3, d4 = dot(ab, bp), dot(ac, bp)
-    d5, d6 = dot(ab, cp), dot(ac, cp)
+    d3, d4 = _dot(ab, bp), _dot(ac, bp)
+    d5, d6 = _dot(ab, cp), _dot(ac, cp)
     vc, vb, va = d1 * d4 - d3 * d2, d5 * d2 - d1 * d6, d3 * d6 - d5 * d4
     out = np.empty_like(p)
     done = np.zeros(len(p), dtype=bool)
