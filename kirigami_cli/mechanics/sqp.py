@@ -173,8 +173,8 @@ def _subproblem(hess, g, ce, ae, ci, ai, active):
     active : ndarray of int
         The inequalities held at equality.
     """
-    work = list(active)
     n, m_i = g.size, ci.size
+    work = list(active)
     seen = set()
     lam_i = np.zeros(m_i)
     for _ in range(2 * m_i + 2):
@@ -229,33 +229,37 @@ def _every_working_set(hess, g, ce, ae, ci, ai):
         return None
     for k in sizes:
         for work in combinations(range(m_i), k):
-            work = list(work)
-            rows = np.vstack([ae, ai[work]]) if work else ae
-            step, lam = _kkt(hess, g, rows, np.concatenate([ce, ci[work]]), n)
-            slack = ci + ai @ step
-            slack[work] = np.inf
-            lam_w = lam[ce.size :]
-            if (not lam_w.size or np.min(lam_w) >= 0.0) and (
-                not m_i or np.min(slack) >= -_FEASIBILITY_TOL
-            ):
+            found = _kkt_point(hess, g, ce, ae, ci, ai, list(work))
+            if found is not None:
+                step, lam = found
                 lam_i = np.zeros(m_i)
-                lam_i[work] = lam_w
+                lam_i[list(work)] = lam[ce.size :]
                 return step, lam[: ce.size], lam_i, np.array(work, dtype=int)
     return None
 
 
 def _swap_in(hess, g, ce, ae, ci, ai, work, violated):
     """A working set with ``violated`` in place of one of ``work`` whose step
-    meets the linearised inequalities with multipliers >= 0, or None."""
-    n = g.size
+    is the subproblem's KKT point (:func:`_kkt_point`), or None."""
     for out in work:
         trial = [w for w in work if w != out] + [violated]
-        step, lam = _kkt(hess, g, np.vstack([ae, ai[trial]]), np.concatenate([ce, ci[trial]]), n)
-        slack = ci + ai @ step
-        slack[trial] = np.inf
-        if np.min(lam[ce.size :]) >= 0.0 and np.min(slack) >= -_FEASIBILITY_TOL:
+        if _kkt_point(hess, g, ce, ae, ci, ai, trial) is not None:
             return trial
     return None
+
+
+def _kkt_point(hess, g, ce, ae, ci, ai, work):
+    """``(step, lam)`` of the equality-constrained step holding the inequalities
+    ``work``, if it meets the other linearised inequalities and its multipliers
+    of ``work`` are >= 0 (the subproblem's KKT point); else None."""
+    rows = np.vstack([ae, ai[work]]) if work else ae
+    step, lam = _kkt(hess, g, rows, np.concatenate([ce, ci[work]]), g.size)
+    slack = ci + ai @ step
+    slack[work] = np.inf
+    held = lam[ce.size :]
+    if (held.size and np.min(held) < 0.0) or (slack.size and np.min(slack) < -_FEASIBILITY_TOL):
+        return None
+    return step, lam
 
 
 def _kkt(hess, g, rows, rhs, n):
