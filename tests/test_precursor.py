@@ -3,10 +3,12 @@
 import numpy as np
 import pytest
 from conftest import circle_outline
+from hypothesis import given, settings
+from hypothesis import strategies as st
 from shapely.geometry import Point, Polygon
 
 from kirigami_cli.errors import DesignError, InputError
-from kirigami_cli.geometry.precursor import build_precursor
+from kirigami_cli.geometry.precursor import _vertical_span_exact, build_precursor, vertical_spans
 
 
 def test_slits_are_parallel_at_constant_pitch_and_end_inside_the_boundary_ribbon():
@@ -66,3 +68,28 @@ def test_impossible_layouts_are_refused():
         build_precursor(circle_outline(2.0), 3.0, 0.1, 0.2)
     with pytest.raises(InputError, match="slits"):
         build_precursor(circle_outline(700.0), 0.05, 0.05, 1.0)
+
+
+@settings(max_examples=150, deadline=None)
+@given(
+    radii=st.lists(st.floats(0.3, 1.0), min_size=5, max_size=14),
+    holes=st.booleans(),
+    xs=st.lists(st.floats(-1.2, 1.2), min_size=1, max_size=12),
+)
+def test_the_batched_vertical_spans_are_shapelys_line_intersections(radii, holes, xs):
+    # star-shaped rings, re-entrant where the radii jump (several pieces per line),
+    # with a hole crossed by some lines; and lines through vertices exactly
+    angles = np.linspace(0.0, 2.0 * np.pi, len(radii), endpoint=False)
+    ring = np.column_stack([np.cos(angles), np.sin(angles)]) * np.array(radii)[:, None] * 10.0
+    hole = [circle_outline(1.0, 12)[::-1]] if holes else []
+    region = Polygon(ring, hole)
+    if not region.is_valid:
+        return
+    lines = np.concatenate([np.array(xs) * 10.0, ring[:3, 0]])
+    got = vertical_spans(region, lines)
+    for x, span in zip(lines, got, strict=True):
+        want = _vertical_span_exact(region, float(x))
+        if want is None:
+            assert span is None, x
+        else:
+            assert span == pytest.approx(want, abs=1e-9), x

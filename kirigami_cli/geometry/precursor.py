@@ -6,6 +6,7 @@ along Y. The outline is the mapped boundary curve Gamma^P, closed by mirroring.
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass, field, replace
 from functools import cached_property
@@ -160,13 +161,14 @@ class Precursor:
         out: list[Ribbon] = []
         for unit, region, slits in families:
             inner = inner_region(region, self.boundary_width)
-            for a, b in zip(slits[:-1], slits[1:], strict=True):
-                x = 0.5 * (a.x + b.x)
-                span = vertical_span(inner, x)
+            xs = np.array([s.x for s in slits])
+            mids = 0.5 * (xs[:-1] + xs[1:])
+            spans = vertical_spans(inner, mids) if mids.size else []
+            for a, b, x, span in zip(slits[:-1], slits[1:], mids, spans, strict=True):
                 if span is None:
                     continue
                 width = b.x - a.x - self.cut_width
-                out.append(Ribbon(len(out), x, span[0], span[1], width, unit))
+                out.append(Ribbon(len(out), float(x), span[0], span[1], width, unit))
         return tuple(out)
 
     def moved(self, dx: float, dy: float) -> Precursor:
@@ -231,7 +233,25 @@ def slit_grid(inner: Polygon, ribbon_width: float, cut_width: float) -> np.ndarr
 
 
 def inner_region(outline: Polygon, boundary_width: float) -> Polygon:
-    """Region of the sheet farther than ``boundary_width`` from the outline."""
+    """Region of the sheet farther than ``boundary_width`` from the outline.
+
+    The inset is remembered for the last few outlines (shapely geometries are
+    immutable): a sheet's layout and its ribbons ask for the same one, and an
+    optimizer lays several slit grids into one outline.
+    """
+    if outline.interiors:
+        return _inset(outline, boundary_width)
+    ring = np.asarray(outline.exterior.coords, dtype=float)
+    return _inset_ring(ring.tobytes(), ring.shape, float(boundary_width))
+
+
+@functools.lru_cache(maxsize=16)
+def _inset_ring(ring: bytes, shape: tuple[int, int], boundary_width: float) -> Polygon:
+    """:func:`_inset` of the polygon whose exterior ring has these bytes."""
+    return _inset(Polygon(np.frombuffer(ring).reshape(shape)), boundary_width)
+
+
+def _inset(outline: Polygon, boundary_width: float) -> Polygon:
     inner = outline.buffer(-boundary_width, join_style="mitre", mitre_limit=10.0)
     if inner.is_empty:
         raise DesignError(
@@ -247,6 +267,46 @@ def inner_region(outline: Polygon, boundary_width: float) -> Polygon:
 
 def vertical_span(region: Polygon, x: float) -> tuple[float, float] | None:
     """(y_min, y_max) where the line X = x crosses ``region``, or None if it misses."""
+    return vertical_spans(region, np.array([x], dtype=float))[0]
+
+
+def vertical_spans(region: Polygon, xs: np.ndarray) -> list[tuple[float, float] | None]:
+    """:func:`vertical_span` at each of ``xs``, shape (n,) (mm).
+
+    Where the line crosses the region in several pieces (a re-entrant outline),
+    the longest. The crossings of all lines with the region's rings are found at
+    once (each edge counted half-open in X, so a line through a vertex crosses
+    once per side it passes); a line through a vertex exactly, where touching
+    and crossing differ, is left to shapely's intersection instead.
+    """
+    rings = [np.asarray(region.exterior.coords)] + [np.asarray(r.coords) for r in region.interiors]
+    a = np.vstack([r[:-1] for r in rings])
+    b = np.vstack([r[1:] for r in rings])
+    xs = np.asarray(xs, dtype=float)
+    # (line, edge): the edge runs across the line, its low-X end included
+    lo_x, hi_x = np.minimum(a[:, 0], b[:, 0]), np.maximum(a[:, 0], b[:, 0])
+    across = (lo_x[None, :] <= xs[:, None]) & (xs[:, None] < hi_x[None, :])
+    with np.errstate(divide="ignore", invalid="ignore"):
+        t = (xs[:, None] - a[None, :, 0]) / (b[:, 0] - a[:, 0])[None, :]
+    y_cross = a[None, :, 1] + t * (b[:, 1] - a[:, 1])[None, :]
+    at_vertex = np.isin(xs, a[:, 0])
+    out: list[tuple[float, float] | None] = []
+    for i, x in enumerate(xs):
+        if at_vertex[i]:
+            out.append(_vertical_span_exact(region, float(x)))
+            continue
+        ys = np.sort(y_cross[i, across[i]])
+        if ys.size < 2:
+            out.append(None)
+            continue
+        lengths = ys[1::2] - ys[0::2]
+        k = int(np.argmax(lengths))
+        out.append(None if lengths[k] <= GEOM_TOL else (float(ys[2 * k]), float(ys[2 * k + 1])))
+    return out
+
+
+def _vertical_span_exact(region: Polygon, x: float) -> tuple[float, float] | None:
+    """:func:`vertical_span` by shapely's intersection with the line."""
     y0, y1 = region.bounds[1] - 1.0, region.bounds[3] + 1.0
     cut = region.intersection(LineString([(x, y0), (x, y1)]))
     if cut.is_empty or cut.length <= GEOM_TOL:
@@ -313,8 +373,7 @@ def build_precursor(
     if slit_x is not None:
         xs, min_slit_length = np.asarray(slit_x, float), GEOM_TOL
     slits: list[Slit] = []
-    for x in xs:
-        span = vertical_span(inner, float(x))
+    for x, span in zip(xs, vertical_spans(inner, xs), strict=True):
         if span is None or span[1] - span[0] < min_slit_length:
             continue
         slits.append(Slit(len(slits), float(x), span[0], span[1]))
