@@ -224,6 +224,38 @@ def test_sweep_continues_and_matches_predict(circle):
     np.testing.assert_allclose(again.m, path[2].m, rtol=1e-6, atol=1e-9)
 
 
+def test_a_neighbouring_sheets_equilibrium_starts_the_same_equilibrium(circle, monkeypatch):
+    # the optimizer's finite differences start each trial from the base sheet's
+    # equilibrium: the trial must land where a solve from the flat sheet lands
+    # (its deviation far below the step's effect), in fewer solves
+    x, y = circle.outline.T
+    widened = np.column_stack([x, y * (1.0 + 1e-3 * np.cos(x / 9.0))])
+    trial = build_precursor(
+        widened,
+        circle.ribbon_width,
+        circle.cut_width,
+        circle.boundary_width,
+        slit_x=np.array([s.x for s in circle.slits]),
+    )
+    base = forward.predict(circle, 0.30, **SHEET)
+    solves = []
+    original = equilibrium.EnergySolver.solve
+
+    def counted(self, strain, state_start):
+        solves.append(strain)
+        return original(self, strain, state_start)
+
+    monkeypatch.setattr(equilibrium.EnergySolver, "solve", counted)
+    flat = forward.predict(trial, 0.30, **SHEET)
+    from_flat = len(solves)
+    warm = forward.predict(trial, 0.30, start=base, **SHEET)
+    assert len(solves) - from_flat < from_flat
+    step = np.max(np.abs(flat.apex_height - base.apex_height))
+    assert step > 1e-4
+    np.testing.assert_allclose(warm.apex_height, flat.apex_height, rtol=0, atol=1e-3 * step)
+    np.testing.assert_allclose(warm.boundary, flat.boundary, rtol=0, atol=1e-3 * step)
+
+
 def test_asymmetric_sheet_is_solved_with_both_halves():
     # an egg: circular top, flatter bottom
     t = np.linspace(0.0, 2.0 * np.pi, 400, endpoint=False)

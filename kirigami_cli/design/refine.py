@@ -13,7 +13,9 @@ adjust
 * the strain, ``eps = eps_0 exp(b)``, with the precursor's X rescaled so that the
   stretched sheet keeps the target's grip-to-grip length,
 
-minimising, by scipy's trust-region least squares, the deviation of the
+minimising, by scipy's trust-region least squares (its Jacobian by forward
+differences, each trial solved from the equilibrium of the point it steps from,
+not from the flat sheet), the deviation of the
 energy-model prediction from the target at fixed stations: the ribbon apexes
 from the backbone (front view) and the deformed outline from the target's
 (top view), the two parts of the surface error a straight-ribbon sheet can
@@ -67,6 +69,9 @@ CORRECT_STRAIN = False
 #: they stop at the first that does not improve on the last kept sheet (a lower
 #: surface distance, an outline error no higher than the uncorrected optimum's).
 CORRECTION_ROUNDS = 3
+
+#: Relative step of the search's forward-difference Jacobian.
+JACOBIAN_STEP = 1e-3
 
 #: Offsets of the slit grid tried, evenly over one pitch (the centred one included).
 GRID_OFFSETS = 9
@@ -162,7 +167,7 @@ def refine(
 
     samples = BOUNDARY_SAMPLES if boundary_samples is None else boundary_samples
 
-    def predicted(precursor: Precursor, eps: float) -> Verification:
+    def predicted(precursor: Precursor, eps: float, begin=None) -> Verification:
         return verify(
             target,
             precursor,
@@ -171,6 +176,7 @@ def refine(
             poisson=poisson,
             thickness=thickness,
             boundary_samples=samples,
+            start=begin,
         )
 
     upper0 = upper_half(outline)
@@ -179,9 +185,11 @@ def refine(
     first = predicted(start, strain)
     evaluations = [1]
 
-    def attempt(ring: np.ndarray, slit_x: np.ndarray, eps: float):
+    def attempt(ring: np.ndarray, slit_x: np.ndarray, eps: float, begin=None):
         """``(precursor, eps, verification)`` of one trial, or None where the slits
-        cannot be laid or the forward model does not converge (a poor trial)."""
+        cannot be laid or the forward model does not converge (a poor trial);
+        solved from ``begin`` (a neighbouring trial's prediction) where given and
+        it converges from there, else from the flat sheet."""
         evaluations[0] += 1
         progress.report(f"optimize: {evaluations[0]} energy-model solves")
         try:
@@ -190,6 +198,11 @@ def refine(
             return None
         if len(pre.slits) != len(slit_x):
             return None  # a slit left the sheet: not the same layout
+        if begin is not None:
+            try:
+                return pre, eps, predicted(pre, eps, begin)
+            except ConvergenceError:
+                pass
         try:
             return pre, eps, predicted(pre, eps)
         except ConvergenceError:
@@ -203,7 +216,7 @@ def refine(
     for offset in np.linspace(-0.5, 0.5, GRID_OFFSETS) * start.pitch:
         if offset == 0.0:
             continue
-        got = attempt(outline, grid + offset, strain)
+        got = attempt(outline, grid + offset, strain, first.prediction)
         if got is not None and got[2].error.score < slid_check.error.score:
             slid, _, slid_check = got
     slit_frac = (np.array([s.x for s in slid.slits]) - x0) / (x1 - x0)
@@ -214,7 +227,7 @@ def refine(
     y_target = np.interp(stations, target.upper[:, 0], target.upper[:, 1])
     cache: dict[bytes, tuple[Precursor, float, Verification] | None] = {}
 
-    def candidate(p: np.ndarray):
+    def candidate(p: np.ndarray, begin=None):
         key = np.round(p, 12).tobytes()
         if key in cache:
             return cache[key]
@@ -225,7 +238,7 @@ def refine(
         ys = upper0[:, 1] * np.exp(basis @ p[:-1])
         ring = close_upper_half(np.column_stack([xs, ys]))
         lo, hi = centre + (x0 - centre) * stretch, centre + (x1 - centre) * stretch
-        cache[key] = attempt(ring, lo + slit_frac * (hi - lo), eps)
+        cache[key] = attempt(ring, lo + slit_frac * (hi - lo), eps, begin)
         return cache[key]
 
     def deviation(check: Verification) -> np.ndarray:
@@ -239,13 +252,31 @@ def refine(
             [np.interp(stations, a[:, 0], np.abs(a[:, 1])) - z_target, y - y_target]
         )
 
-    def residual(p: np.ndarray, defect: np.ndarray | None = None) -> np.ndarray:
+    def residual(p: np.ndarray, defect: np.ndarray | None = None, begin=None) -> np.ndarray:
         """:func:`deviation` of the energy model's prediction, plus ``defect``."""
-        got = candidate(p)
+        got = candidate(p, begin)
         if got is None:
             return np.full(2 * stations.size, _FAILED)
         out = deviation(got[2])
         return out if defect is None else out + defect
+
+    def jacobian(p: np.ndarray, free: int, defect: np.ndarray | None) -> np.ndarray:
+        """Forward differences of :func:`residual` in the first ``free`` parameters,
+        steps of ``JACOBIAN_STEP max(1, |p_i|)`` (backwards at the upper bound).
+        Each trial is solved from the equilibrium at ``p``, one small step away,
+        instead of along the strain path from the flat sheet: about a third of the
+        solver's iterations, and the same equilibrium (to 1e-7 mm, where the step
+        moves the sheet by 1e-3 mm: tests/test_forward.py)."""
+        base = candidate(p)
+        r0 = residual(p, defect)
+        begin = None if base is None else base[2].prediction
+        columns = []
+        for i in range(free):
+            q = p.copy()
+            h = JACOBIAN_STEP * max(1.0, abs(p[i]))
+            q[i] = p[i] + h if p[i] + h <= 1.0 else p[i] - h
+            columns.append((residual(q, defect, begin) - r0) / (q[i] - p[i]))
+        return np.column_stack(columns)
 
     def better(check: Verification, than: Verification = first, outline=None) -> bool:
         """Lower surface distance than ``than`` (by more than rounding), outline error
@@ -269,8 +300,8 @@ def refine(
         sol = least_squares(
             lambda q: residual(full(q), defect),
             start_p[:free],
+            jac=lambda q: jacobian(full(q), free, defect),
             method="trf",
-            diff_step=1e-3,
             x_scale=0.1,
             bounds=(np.full(free, -1.0), np.full(free, 1.0)),
             max_nfev=max(2, max_evaluations // (nodes + 2)),

@@ -439,8 +439,11 @@ def predict(
         their corners, which stay at the grip's x.
     start : Prediction, optional
         A prediction of the same precursor, material and model to continue from
-        (energy model); without it the energy model starts flat at strain 0 and is
-        continued in steps of at most ``equilibrium.MAX_STRAIN_STEP``.
+        (energy model), or of a neighbouring precursor laid out alike (as many
+        slits, the same end edges and ``boundary_samples``: its state is then a
+        starting guess, as in the optimizer's finite differences); without it the
+        energy model starts flat at strain 0 and is continued in steps of at most
+        ``equilibrium.MAX_STRAIN_STEP``.
 
     Returns
     -------
