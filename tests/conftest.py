@@ -134,3 +134,19 @@ def bezier_target(length, height, c1, c2, apex_to_chord, ribbon_width=1.5) -> di
         "sheet": {"ribbon_width": ribbon_width, "cut_width": 0.2, "boundary_width": 1.0},
         "sampling": {"samples": 201},
     }
+
+
+def count_solves(monkeypatch) -> list[float]:
+    """The strains of every energy-model equilibrium solve from now on (a list
+    that fills as the test runs)."""
+    from kirigami_cli.mechanics import equilibrium
+
+    strains: list[float] = []
+    original = equilibrium.EnergySolver.solve
+
+    def counted(self, strain, state_start):
+        strains.append(strain)
+        return original(self, strain, state_start)
+
+    monkeypatch.setattr(equilibrium.EnergySolver, "solve", counted)
+    return strains

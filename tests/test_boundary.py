@@ -17,7 +17,7 @@ import dataclasses
 
 import numpy as np
 import pytest
-from conftest import DESIGNS
+from conftest import DESIGNS, count_solves
 
 from kirigami_cli.design.pipeline import Options, make_design
 from kirigami_cli.errors import DesignError
@@ -391,14 +391,7 @@ def test_equilibrium_meets_the_grips_and_the_ribbon_lengths(circle, kind):
 def test_continuation_steps_are_at_most_max_strain_step(circle, monkeypatch):
     ref = boundary.reference(circle, 24)
     solver = equilibrium.EnergySolver(ref, *_stiffnesses(circle, ref))
-    strains = []
-    original = equilibrium.EnergySolver.solve
-
-    def counting(self, strain, state):
-        strains.append(strain)
-        return original(self, strain, state)
-
-    monkeypatch.setattr(equilibrium.EnergySolver, "solve", counting)
+    strains = count_solves(monkeypatch)
     cfg = solver.follow(0.35, None)
     assert strains == pytest.approx([0.0875, 0.175, 0.2625, 0.35])
     assert np.all(np.diff([0.0, *strains]) <= equilibrium.MAX_STRAIN_STEP)

@@ -11,7 +11,7 @@ import io
 import ezdxf
 import numpy as np
 import pytest
-from conftest import DESIGNS
+from conftest import DESIGNS, count_solves
 from shapely.geometry import LineString
 
 from kirigami_cli.defaults import BOUNDARY_SAMPLES
@@ -238,14 +238,7 @@ def test_a_neighbouring_sheets_equilibrium_starts_the_same_equilibrium(circle, m
         slit_x=np.array([s.x for s in circle.slits]),
     )
     base = forward.predict(circle, 0.30, **SHEET)
-    solves = []
-    original = equilibrium.EnergySolver.solve
-
-    def counted(self, strain, state_start):
-        solves.append(strain)
-        return original(self, strain, state_start)
-
-    monkeypatch.setattr(equilibrium.EnergySolver, "solve", counted)
+    solves = count_solves(monkeypatch)
     flat = forward.predict(trial, 0.30, **SHEET)
     from_flat = len(solves)
     warm = forward.predict(trial, 0.30, start=base, **SHEET)
