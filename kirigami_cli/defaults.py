@@ -26,6 +26,12 @@ MAX_ERROR = 20.0
 #: refinement and ``kirigami predict``).
 BOUNDARY_SAMPLES = 128
 
+#: Stations of the outline's half-width profile that ``optimize`` adjusts. More,
+#: up to one per ribbon, found no sheet closer to the target on the bundled and
+#: bench targets (``bench/stations_table.py``): the distance left sits at the
+#: sheet's ends.
+OPTIMIZE_STATIONS = 6
+
 #: Slits shorter than this many ribbon widths are not cut when the sheet gives no
 #: ``min_slit_length`` (target and ``[precursor]`` files alike,
 #: docs/target-format.md): a ribbon shorter than about four widths is a plate,

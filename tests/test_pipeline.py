@@ -433,3 +433,18 @@ def test_auto_solves_no_sheet_twice_in_the_correcting_model(monkeypatch, small_o
     start = pipeline._builder(target, mp.outline)(mp.outline)
     assert solves.count(pipeline._sheet_key(start, mp.eps_re)) == 1 and len(solves) >= 3
     assert len(set(solves)) == len(solves)
+
+
+def test_the_stations_option_is_the_number_of_half_width_stations_optimize_adjusts(monkeypatch):
+    seen = {}
+    real = refine_module.refine
+
+    def recording(*args, **kwargs):
+        seen.update(kwargs)
+        return real(*args, **{**kwargs, "max_evaluations": 8})
+
+    monkeypatch.setattr(refine_module, "refine", recording)
+    make_design(load_target(DESIGNS / "droplet.toml"), _opts(method="optimize", stations=3))
+    assert seen["nodes"] == 3
+    make_design(load_target(DESIGNS / "droplet.toml"), _opts(method="optimize"))
+    assert seen["nodes"] == refine_module.OPTIMIZE_STATIONS == 6

@@ -511,3 +511,9 @@ def test_no_second_check_of_the_start_where_the_rounds_began_from_it(setup, monk
     np.testing.assert_array_equal(calls[0].outline, build(mp.outline).outline)
     assert len(calls) == 3 and result.precursor is calls[1]
     assert result.start_accurate is None and not result.kept_start
+
+
+def test_fewer_than_two_stations_is_our_bug_not_the_users(setup):
+    shape, mp, build, kwargs = setup
+    with pytest.raises(ValueError, match="nodes must be an integer >= 2"):
+        refine(shape, mp.outline, mp.eps_re, build, nodes=1, **kwargs)

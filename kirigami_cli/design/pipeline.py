@@ -18,6 +18,7 @@ from kirigami_cli.defaults import (
     METHOD,
     METHODS,
     MIN_SLIT_LENGTH_WIDTHS,
+    OPTIMIZE_STATIONS,
     TOLERANCE,
     VERIFY_MODEL,
 )
@@ -193,6 +194,11 @@ class Options:
         How the 3D model holds the sheet (:data:`~kirigami_cli.defaults.GRIPS`).
     grip_size : float or None
         Its size (mm; None: the 3D model's default for the grip).
+    stations : int
+        Stations of the outline's half-width profile that ``optimize`` adjusts
+        (:data:`~kirigami_cli.defaults.OPTIMIZE_STATIONS` by default); its search
+        gets :data:`~kirigami_cli.design.refine.SEARCH_ITERATIONS` iterations
+        whatever their number.
     """
 
     method: str = METHOD
@@ -203,6 +209,7 @@ class Options:
     verify_model: str = VERIFY_MODEL
     grip: str = GRIP
     grip_size: float | None = None
+    stations: int = OPTIMIZE_STATIONS
 
 
 def make_design(target: Target, options: Options | None = None) -> Design:
@@ -327,6 +334,7 @@ def _run_method(target: Target, method: str, opts: Options, solved: dict | None 
             build,
             boundary_samples=opts.boundary_samples,
             correct_with=correct_with,
+            nodes=opts.stations,
             **kwargs,
         )
         mapping = replace(

@@ -51,7 +51,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from kirigami_cli import progress
-from kirigami_cli.defaults import BOUNDARY_SAMPLES
+from kirigami_cli.defaults import BOUNDARY_SAMPLES, OPTIMIZE_STATIONS
 from kirigami_cli.design.verify import TargetShape, Verification, verify
 from kirigami_cli.errors import ConvergenceError, DesignError
 from kirigami_cli.geometry.outline import close_upper_half, upper_half
@@ -69,6 +69,9 @@ CORRECT_STRAIN = False
 #: they stop at the first that does not improve on the last kept sheet (a lower
 #: surface distance, an outline error no higher than the uncorrected optimum's).
 CORRECTION_ROUNDS = 3
+
+#: Trust-region iterations of one search at most, each a solve and a Jacobian.
+SEARCH_ITERATIONS = 10
 
 #: Relative step of the search's forward-difference Jacobian.
 JACOBIAN_STEP = 1e-3
@@ -131,8 +134,8 @@ def refine(
     youngs_modulus: float,
     poisson: float,
     thickness: float,
-    nodes: int = 6,
-    max_evaluations: int = 80,
+    nodes: int = OPTIMIZE_STATIONS,
+    max_evaluations: int | None = None,
     boundary_samples: int | None = None,
     correct_with=None,
 ) -> Refinement:
@@ -149,10 +152,12 @@ def refine(
         ``build(outline, slit_x=None) -> Precursor``: lays the slits with the sheet's
         parameters (at ``slit_x`` when given).
     nodes : int
-        Stations of the half-width correction.
-    max_evaluations : int
-        Forward solves the outline search may spend (the grid's slide spends
-        ``GRID_OFFSETS - 1`` more, the start one; a correction round as many again).
+        Stations of the half-width correction (>= 2).
+    max_evaluations : int, optional
+        Forward solves the outline search may spend (default
+        ``SEARCH_ITERATIONS (nodes + 2)``: each iteration costs one solve and a
+        Jacobian of ``nodes + 1``; the grid's slide spends ``GRID_OFFSETS - 1``
+        more, the start one; a correction round as many again).
     correct_with : callable, optional
         ``correct_with(precursor, eps) -> Verification`` by a more accurate model
         (the 3D one): the energy-model optimum is then corrected against it by
@@ -165,6 +170,10 @@ def refine(
     """
     from scipy.optimize import least_squares
 
+    if not (isinstance(nodes, int) and nodes >= 2):
+        raise ValueError(f"nodes must be an integer >= 2 (got {nodes!r})")
+    if max_evaluations is None:
+        max_evaluations = SEARCH_ITERATIONS * (nodes + 2)
     samples = BOUNDARY_SAMPLES if boundary_samples is None else boundary_samples
 
     def predicted(precursor: Precursor, eps: float, begin=None) -> Verification:
