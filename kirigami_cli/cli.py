@@ -308,6 +308,15 @@ _SHEET_KEYS = (
     help="Model of the check: planar (energy) or the 3D model of the whole sheet (shell, "
     "slower; its peak strain over ribbons and band is then the material check's).",
 )
+@click.option(
+    "--polish",
+    type=int,
+    default=defaults.POLISH,
+    show_default=True,
+    help="With --method optimize (or auto, when it gets there): energy-model solves spent "
+    "after the search on the surface distance itself; each costs about five of the "
+    "search's trials.",
+)
 @_boundary_samples
 @_grip_options("With --verify-model shell, the 3D model")
 @click.option("-q", "--quiet", is_flag=True, help="Print nothing on success.")

@@ -32,6 +32,11 @@ BOUNDARY_SAMPLES = 128
 #: sheet's ends.
 OPTIMIZE_STATIONS = 6
 
+#: Energy-model solves ``optimize`` spends on the surface distance itself after
+#: its least squares (``--polish``): none by default, since each costs about
+#: five of the least squares' trials for tenths of a % of length (README).
+POLISH = 0
+
 #: Slits shorter than this many ribbon widths are not cut when the sheet gives no
 #: ``min_slit_length`` (target and ``[precursor]`` files alike,
 #: docs/target-format.md): a ribbon shorter than about four widths is a plate,

@@ -40,6 +40,10 @@ MAX_SWEEP = 1000
 MIN_BOUNDARY_SAMPLES = 8
 MAX_BOUNDARY_SAMPLES = 1024
 
+#: Largest ``--polish`` budget: energy-model solves of the surface-distance
+#: search, each with a surface distance (about 0.1 s each here).
+MAX_POLISH = 2000
+
 #: Resolution of a PNG (dots per inch; a 10x8 inch figure at 1200 dpi is ~115
 #: megapixels).
 MIN_DPI = 10

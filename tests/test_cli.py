@@ -98,6 +98,16 @@ def test_format_option_limits_outputs(cli, tmp_path):
         (["design", "{target}", "--max-error", "-5"], 2, "--max-error: must be > 0, not -5"),
         (["design", "{target}", "--method", "best"], 2, "Invalid value for '--method'"),
         (
+            ["design", "{target}", "--polish", "10"],
+            2,
+            "kirigami: error: --polish: only applies with --method optimize or auto",
+        ),
+        (
+            ["design", "{target}", "--method", "optimize", "--polish", "-1"],
+            2,
+            "--polish: must be >= 0, not -1",
+        ),
+        (
             ["design", "{target}", "--method", "auto", "--no-verify"],
             2,
             "kirigami: error: --method auto needs the forward model; drop --no-verify",

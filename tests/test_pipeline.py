@@ -435,7 +435,7 @@ def test_auto_solves_no_sheet_twice_in_the_correcting_model(monkeypatch, small_o
     assert len(set(solves)) == len(solves)
 
 
-def test_the_stations_option_is_the_number_of_half_width_stations_optimize_adjusts(monkeypatch):
+def test_the_stations_and_polish_options_reach_the_optimizer(monkeypatch):
     seen = {}
     real = refine_module.refine
 
@@ -444,7 +444,9 @@ def test_the_stations_option_is_the_number_of_half_width_stations_optimize_adjus
         return real(*args, **{**kwargs, "max_evaluations": 8})
 
     monkeypatch.setattr(refine_module, "refine", recording)
-    make_design(load_target(DESIGNS / "droplet.toml"), _opts(method="optimize", stations=3))
-    assert seen["nodes"] == 3
-    make_design(load_target(DESIGNS / "droplet.toml"), _opts(method="optimize"))
+    target = load_target(DESIGNS / "droplet.toml")
+    make_design(target, _opts(method="optimize", stations=3, polish=2))
+    assert (seen["nodes"], seen["polish"]) == (3, 2)
+    make_design(target, _opts(method="optimize"))
     assert seen["nodes"] == refine_module.OPTIMIZE_STATIONS == 6
+    assert seen["polish"] == 0

@@ -16,7 +16,7 @@ from kirigami_cli.design import pipeline
 from kirigami_cli.design import refine as refine_module
 from kirigami_cli.design.inverse import affine_mapping
 from kirigami_cli.design.pipeline import Options, make_design
-from kirigami_cli.design.refine import refine
+from kirigami_cli.design.refine import refine, refine_notes
 from kirigami_cli.design.verify import TargetShape, verify
 from kirigami_cli.errors import DesignError, KirigamiError
 from kirigami_cli.geometry.outline import upper_half
@@ -517,3 +517,33 @@ def test_fewer_than_two_stations_is_our_bug_not_the_users(setup):
     shape, mp, build, kwargs = setup
     with pytest.raises(ValueError, match="nodes must be an integer >= 2"):
         refine(shape, mp.outline, mp.eps_re, build, nodes=1, **kwargs)
+
+
+def test_the_polish_searches_the_surface_distance_and_only_ever_lowers_it(setup, run):
+    shape, mp, build, kwargs = setup
+    plain, _, _ = run
+    polished = refine(shape, mp.outline, mp.eps_re, build, polish=12, **BUDGET, **kwargs)
+    before, after, solves = polished.polished
+    # it starts where the least squares ended, and spends at most its budget
+    assert before == pytest.approx(plain.verification.error.score, rel=1e-12)
+    assert 0 < solves <= 12
+    assert polished.evaluations == plain.evaluations + solves
+    # on the droplet it finds a closer sheet, its outline error no higher than the start's
+    assert after < before
+    assert polished.verification.error.score == pytest.approx(after, rel=1e-12)
+    assert polished.verification.error.boundary_max <= _start_outline(setup)
+    assert plain.polished is None
+    assert any(
+        "searched the surface distance itself" in n for n in refine_notes(polished, "energy")
+    )
+
+
+def _start_outline(setup):
+    shape, mp, build, kwargs = setup
+    return verify(shape, build(mp.outline), mp.eps_re, **kwargs).error.boundary_max
+
+
+def test_a_negative_polish_is_our_bug_not_the_users(setup):
+    shape, mp, build, kwargs = setup
+    with pytest.raises(ValueError, match="polish must be an integer >= 0"):
+        refine(shape, mp.outline, mp.eps_re, build, polish=-1, **kwargs)

@@ -22,6 +22,7 @@ from kirigami_cli.defaults import (
     METHOD,
     METHODS,
     MIN_LIGAMENT,
+    POLISH,
     SLIT_STYLE,
     SLIT_STYLES,
     STROKE_WIDTH,
@@ -41,6 +42,7 @@ from kirigami_cli.limits import (
     MAX_BOUNDARY_SAMPLES,
     MAX_KERF,
     MAX_MAX_ERROR,
+    MAX_POLISH,
     MAX_REFERENCE_SQUARE,
     MAX_SIZE,
     MAX_STROKE_WIDTH,
@@ -69,6 +71,8 @@ class DesignOptions:
     grip, grip_size : str, float or None
         How the 3D model's check holds the sheet, and the size of that hold (mm;
         None: the grip's default).
+    polish : int
+        Energy-model solves ``optimize`` spends on the surface distance itself.
     slit_style : str
         ``line`` or ``slot``.
     rounded_ends : bool
@@ -95,6 +99,7 @@ class DesignOptions:
     fabrication: FabricationOptions = field(default_factory=FabricationOptions)
     grip: str = GRIP
     grip_size: float | None = None
+    polish: int = POLISH
 
 
 def design_options(
@@ -117,6 +122,7 @@ def design_options(
     grip_hole: float | None = None,
     grip: str | None = None,
     grip_size: float | None = None,
+    polish: int = POLISH,
 ) -> DesignOptions:
     """Validate the options of a design run.
 
@@ -130,7 +136,8 @@ def design_options(
         of range, checked in the order kerf, stroke_width, reference_square, the
         fabrication options, tolerance, max_error, method, boundary_samples,
         verify_model, grip and grip_size (which apply to the 3D model's check only:
-        given with another, an error), slit_style.
+        given with another, an error), polish (``optimize`` and ``auto`` only),
+        slit_style.
     """
     kerf = check_number(kerf, "kerf", positive=False, lo=0.0, hi=MAX_KERF)
     stroke_width = check_number(stroke_width, "stroke_width", hi=MAX_STROKE_WIDTH)
@@ -142,17 +149,24 @@ def design_options(
             raise InputError(
                 "only applies to the 3D model's check (--verify-model shell)", field=name
             )
+    tolerance = check_number(tolerance, "tolerance", hi=MAX_TOLERANCE)
+    max_error = check_number(max_error, "max_error", hi=MAX_MAX_ERROR)
+    method = check_choice(method, "method", METHODS)
+    polish = check_integer(polish, "polish", lo=0, hi=MAX_POLISH)
+    if polish and method not in ("optimize", "auto"):
+        raise InputError("only applies with --method optimize or auto", field="polish")
     return DesignOptions(
         verify=bool(verify),
-        tolerance=check_number(tolerance, "tolerance", hi=MAX_TOLERANCE),
-        max_error=check_number(max_error, "max_error", hi=MAX_MAX_ERROR),
-        method=check_choice(method, "method", METHODS),
+        tolerance=tolerance,
+        max_error=max_error,
+        method=method,
         boundary_samples=check_integer(
             boundary_samples, "boundary_samples", lo=MIN_BOUNDARY_SAMPLES, hi=MAX_BOUNDARY_SAMPLES
         ),
         verify_model=verify_model,
         grip=GRIP if grip is None else check_choice(grip, "grip", GRIPS),
         grip_size=check_optional(grip_size, "grip_size", hi=MAX_SIZE),
+        polish=polish,
         slit_style=check_choice(slit_style, "slit_style", SLIT_STYLES),
         rounded_ends=bool(rounded_ends),
         kerf=kerf,
@@ -393,6 +407,7 @@ def run_design(
                 verify_model=opts.verify_model,
                 grip=opts.grip,
                 grip_size=opts.grip_size,
+                polish=opts.polish,
             ),
         )
     return lay_out_design(design, opts)

@@ -19,6 +19,7 @@ from kirigami_cli.defaults import (
     METHODS,
     MIN_SLIT_LENGTH_WIDTHS,
     OPTIMIZE_STATIONS,
+    POLISH,
     TOLERANCE,
     VERIFY_MODEL,
 )
@@ -199,6 +200,10 @@ class Options:
         (:data:`~kirigami_cli.defaults.OPTIMIZE_STATIONS` by default); its search
         gets :data:`~kirigami_cli.design.refine.SEARCH_ITERATIONS` iterations
         whatever their number.
+    polish : int
+        Energy-model solves ``optimize`` spends after its least squares on a
+        search of the surface distance itself (0: none; each costs about five
+        least-squares trials' time, see ``refine``).
     """
 
     method: str = METHOD
@@ -210,6 +215,7 @@ class Options:
     grip: str = GRIP
     grip_size: float | None = None
     stations: int = OPTIMIZE_STATIONS
+    polish: int = POLISH
 
 
 def make_design(target: Target, options: Options | None = None) -> Design:
@@ -335,6 +341,7 @@ def _run_method(target: Target, method: str, opts: Options, solved: dict | None 
             boundary_samples=opts.boundary_samples,
             correct_with=correct_with,
             nodes=opts.stations,
+            polish=opts.polish,
             **kwargs,
         )
         mapping = replace(

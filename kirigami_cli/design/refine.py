@@ -28,6 +28,14 @@ The search is judged by the headline error, the surface distance
 if its surface distance is lower than the start's and its outline error not
 higher; otherwise the start is returned.
 
+With a ``polish`` budget, a derivative-free search (Nelder-Mead, the same
+parameters) of the surface distance itself follows, from the best sheet so far,
+its outline error held to the start's. The least squares fit the parts of the
+surface error the sheet's outline moves; the polish the headline itself, which
+is a maximum (not smooth) and costs a surface distance per trial: about five
+least-squares trials each, for tenths of a % of length on the bench targets
+(README), so it is off by default.
+
 Given a more accurate model (the 3D one), rounds of defect correction follow: the
 accurate model's deviation at the energy optimum minus the energy model's is
 added to the residual, the energy-model search runs again from the optimum, and
@@ -73,6 +81,10 @@ CORRECTION_ROUNDS = 3
 #: Trust-region iterations of one search at most, each a solve and a Jacobian.
 SEARCH_ITERATIONS = 10
 
+#: Size of the polish's first simplex in each parameter (a log factor: 5 % of
+#: the half-width about a station, or of the strain).
+POLISH_STEP = 0.05
+
 #: Relative step of the search's forward-difference Jacobian.
 JACOBIAN_STEP = 1e-3
 
@@ -107,6 +119,10 @@ class Refinement:
     kept_start : bool
         The start came out better in the correcting model than the result, and
         was returned instead.
+    polished : (float, float, int) or None
+        Where the surface distance itself was searched after the least squares
+        (``polish``): its value before and after (% of length, energy model) and
+        the solves spent on it.
     """
 
     precursor: Precursor = field(repr=False)
@@ -117,6 +133,7 @@ class Refinement:
     accurate_evaluations: int = 0
     start_accurate: float | None = None
     kept_start: bool = False
+    polished: tuple[float, float, int] | None = None
 
 
 def _hats(x: np.ndarray, nodes: np.ndarray) -> np.ndarray:
@@ -138,6 +155,7 @@ def refine(
     max_evaluations: int | None = None,
     boundary_samples: int | None = None,
     correct_with=None,
+    polish: int = 0,
 ) -> Refinement:
     """Refine a precursor so its energy-model prediction meets the target.
 
@@ -162,6 +180,12 @@ def refine(
         ``correct_with(precursor, eps) -> Verification`` by a more accurate model
         (the 3D one): the energy-model optimum is then corrected against it by
         rounds of defect correction, and the verification returned is that model's.
+    polish : int
+        Energy-model solves (>= 0) for a search of the surface distance itself
+        after the least squares (Nelder-Mead over the same parameters, from the
+        best sheet found so far, its outline error held to the start's). Each
+        costs a surface distance as well as a solve (about 5 least-squares
+        trials' time); 0 (the default) skips it.
 
     Raises
     ------
@@ -172,6 +196,8 @@ def refine(
 
     if not (isinstance(nodes, int) and nodes >= 2):
         raise ValueError(f"nodes must be an integer >= 2 (got {nodes!r})")
+    if not (isinstance(polish, int) and polish >= 0):
+        raise ValueError(f"polish must be an integer >= 0 (got {polish!r})")
     if max_evaluations is None:
         max_evaluations = SEARCH_ITERATIONS * (nodes + 2)
     samples = BOUNDARY_SAMPLES if boundary_samples is None else boundary_samples
@@ -319,6 +345,36 @@ def refine(
         )
         return full(sol.x)
 
+    def polish_search(p_from: np.ndarray, at: Verification, budget: int):
+        """``((precursor, eps, verification), p)`` of the lowest surface distance a
+        Nelder-Mead search from ``p_from`` finds in ``budget`` solves, if it beats
+        ``at`` and the start (as :func:`better` judges); else None. Trials whose
+        outline error exceeds the start's, or that cannot be solved, count as
+        failures; each is solved from ``at``'s equilibrium."""
+        from scipy.optimize import minimize
+
+        begin = at.prediction
+        trials: list[tuple[np.ndarray, tuple[Precursor, float, Verification]]] = []
+
+        def surface(p: np.ndarray) -> float:
+            got = candidate(p, begin)
+            if got is None or got[2].error.boundary_max > first.error.boundary_max:
+                return _FAILED
+            trials.append((p.copy(), got))
+            return got[2].error.score
+
+        step = POLISH_STEP * np.eye(p_from.size)
+        minimize(
+            surface,
+            p_from,
+            method="Nelder-Mead",
+            options={"maxfev": budget, "initial_simplex": np.vstack([p_from, p_from + step])},
+        )
+        # the best trial, wherever the simplex ended (ties: the first found)
+        limit = first.error.boundary_max
+        kept = [(got, p) for p, got in trials if better(got[2], at, limit) and better(got[2])]
+        return min(kept, key=lambda gp: gp[0][2].error.score) if kept else None
+
     p0 = np.zeros(nodes + 1)
     p_found = search(p0)
     # the better of the slid grid and the outline search, if either beats the start
@@ -328,6 +384,16 @@ def refine(
     pre, eps, check, p_best = start, strain, first, p0
     if found:
         (pre, eps, check), p_best = min(found, key=lambda cp: cp[0][2].error.score)
+    polished = None
+    if polish:
+        spent = evaluations[0]
+        before = check.error.score
+        got = polish_search(p_best, slid_check if not found else check, polish)
+        if got is not None:
+            (pre, eps, check), p_best = got
+            found = found or [(got[0], got[1])]
+        polished = (before, check.error.score, evaluations[0] - spent)
+    if found:
         # Lay the slits afresh at the final shape so the cut file follows the rules.
         final = build(pre.outline)
         if len(final.slits) == len(pre.slits):
@@ -336,7 +402,7 @@ def refine(
                 pre, check = final, check_final
     history = (first.error.score, check.error.score) if found else (first.error.score,)
     if correct_with is None:
-        return Refinement(pre, eps, check, history, evaluations[0])
+        return Refinement(pre, eps, check, history, evaluations[0], polished=polished)
     # Defect correction (output space mapping): the accurate model's deviation from
     # the target minus the energy model's, at the energy optimum, is what the energy
     # model gets wrong about this sheet. Search again with it added to the residual,
@@ -367,7 +433,7 @@ def refine(
     rounds = len(history) - first_accurate
     if kept[0] is start or pre is start:
         # the start is the result, or the rounds began from it (checked above)
-        return Refinement(*kept, history, evaluations[0], rounds)
+        return Refinement(*kept, history, evaluations[0], rounds, polished=polished)
     # The energy model found this sheet better than the start, and the rounds kept
     # it only against the uncorrected optimum: the accurate model may still put the
     # start nearer the target (the droplet held by jaws). One more solve settles it.
@@ -375,11 +441,21 @@ def refine(
     try:
         at_start = correct_with(start, strain)
     except ConvergenceError:
-        return Refinement(*kept, history, evaluations[0], rounds)
+        return Refinement(*kept, history, evaluations[0], rounds, polished=polished)
     if better(kept[2], at_start):
-        return Refinement(*kept, history, evaluations[0], rounds, at_start.error.score)
+        return Refinement(
+            *kept, history, evaluations[0], rounds, at_start.error.score, polished=polished
+        )
     return Refinement(
-        start, strain, at_start, history, evaluations[0], rounds, at_start.error.score, True
+        start,
+        strain,
+        at_start,
+        history,
+        evaluations[0],
+        rounds,
+        at_start.error.score,
+        True,
+        polished,
     )
 
 
@@ -402,6 +478,16 @@ def refine_notes(result, verify_model: str) -> list[str]:
             f"to the target than the affine start (surface distance "
             f"{searched[0]:.2f} % of length): kept it"
         ]
+    if result.polished is not None:
+        before, after, solves = result.polished
+        notes.append(
+            f"of those, {solves} searched the surface distance itself (polish): "
+            + (
+                f"{before:.2f} -> {after:.2f} % of length"
+                if after < before
+                else f"none closer than {before:.2f} % of length"
+            )
+        )
     accurate = history[len(searched) :]
     if len(accurate) > 1:
         rounds = len(accurate) - 1
