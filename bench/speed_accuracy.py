@@ -3,7 +3,8 @@
 Run:  .venv/bin/python bench/speed_accuracy.py [OUT_PREFIX]      (make speed-accuracy)
 
 For the droplet, the vase and the extra targets in bench/targets/, every inverse
-method (affine, local, optimize) is run at several resolutions: the target's
+method (affine, local, optimize, and optimize with 16 solves of its polish on
+the surface distance itself) is run at several resolutions: the target's
 arc-length sampling, the ribbon width and, for optimize, the forward model's
 boundary resolution. Each design's time is the in-process time of the method
 alone (median of repeats for the fast ones); its shape error is measured the same
@@ -33,7 +34,10 @@ TARGETS = [ROOT / "designs" / "droplet.toml", ROOT / "designs" / "vase.toml"] + 
 #: (label, curve samples, forward boundary segments per half)
 LEVELS = [("coarse", 101, 32), ("medium", 401, 64), ("fine", 1601, 128)]
 RIBBON_WIDTHS = [3.0, 1.5]
-METHODS = ["affine", "local", "optimize"]
+#: method labels; "optimize+polish" is optimize with POLISH solves on the surface
+#: distance itself after its least squares (``--polish``)
+METHODS = ["affine", "local", "optimize", "optimize+polish"]
+POLISH = 16
 REFERENCE_SAMPLES = 128
 
 
@@ -50,7 +54,9 @@ def _measure(target, method: str, boundary_samples: int):
     from kirigami_cli.design.pipeline import Options, make_design, verify_design
     from kirigami_cli.errors import DesignError
 
-    opts = Options(method=method, verify=False, boundary_samples=boundary_samples)
+    polish = POLISH if method == "optimize+polish" else 0
+    method = method.split("+")[0]
+    opts = Options(method=method, verify=False, boundary_samples=boundary_samples, polish=polish)
     repeats = 1 if method == "optimize" else 3
     times = []
     try:
@@ -92,7 +98,7 @@ def main() -> None:
                         "method": method,
                         "level": label,
                         "curve_samples": samples,
-                        "boundary_samples": bsamples if method == "optimize" else "",
+                        "boundary_samples": bsamples if "optimize" in method else "",
                         "ribbon_width_mm": width,
                         "time_s": "",
                         "error_percent": "",
@@ -132,7 +138,12 @@ def _chart(rows, path: Path) -> None:
     names = list(dict.fromkeys(r["target"] for r in rows))
     cols = 3
     nrows = (len(names) + cols - 1) // cols
-    style = {"affine": ("o", "tab:blue"), "local": ("s", "tab:green"), "optimize": ("^", "tab:red")}
+    style = {
+        "affine": ("o", "tab:blue"),
+        "local": ("s", "tab:green"),
+        "optimize": ("^", "tab:red"),
+        "optimize+polish": ("v", "tab:purple"),
+    }
 
     def draw(fig):
         for k, name in enumerate(names):
