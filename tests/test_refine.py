@@ -547,3 +547,25 @@ def test_a_negative_polish_is_our_bug_not_the_users(setup):
     shape, mp, build, kwargs = setup
     with pytest.raises(ValueError, match="polish must be an integer >= 0"):
         refine(shape, mp.outline, mp.eps_re, build, polish=-1, **kwargs)
+
+
+def test_a_round_whose_search_does_not_move_spends_no_accurate_solve(setup, monkeypatch):
+    import scipy.optimize
+
+    shape, mp, build, kwargs = setup
+
+    def standing_still(fun, x0, **_):
+        # a search that ends where it starts: every round returns its own start
+        return scipy.optimize.OptimizeResult(x=np.asarray(x0, dtype=float))
+
+    monkeypatch.setattr(scipy.optimize, "least_squares", standing_still)
+    checked = []
+
+    def accurate(precursor, eps):
+        checked.append(precursor)
+        return verify(shape, precursor, 0.9 * eps, **kwargs)
+
+    result = refine(shape, mp.outline, mp.eps_re, build, **BUDGET, **kwargs, correct_with=accurate)
+    # the energy optimum is checked, and no round follows: its search did not move
+    assert len(checked) == 1 and result.accurate_evaluations == 1
+    assert result.history[-1] == result.verification.error.score

@@ -418,6 +418,8 @@ def refine(
     for _ in range(CORRECTION_ROUNDS):
         defect = deviation(kept[2]) - deviation(energy_at)
         p_next = search(p_at, defect, vary_strain=CORRECT_STRAIN)
+        if np.array_equal(np.round(p_next, 12), np.round(p_at, 12)):
+            break  # the search did not move: no corrected sheet to check
         corrected = candidate(p_next)
         if corrected is None:
             break
