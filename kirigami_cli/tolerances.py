@@ -121,3 +121,8 @@ MIN_RIBBONS = 5
 #: differs between machines' BLAS kernels (one found the vase "improved" by
 #: 4e-15 where another found nothing).
 IMPROVEMENT_RTOL = 1e-9
+
+#: Peak strains within this relative difference are the same peak (the mirror
+#: images on a symmetric sheet, apart by the solver's rounding): the one reported
+#: is the lowest in x, then y, so that rounding cannot move it to the other side.
+PEAK_TIE_RTOL = 1e-6

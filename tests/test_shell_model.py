@@ -314,3 +314,25 @@ def test_a_grip_without_the_3d_check_is_refused(cli, tmp_path, args, message):
     (line,) = out.stderr.strip().splitlines()
     assert re.search(message, line), line
     assert list(tmp_path.iterdir()) == []
+
+
+def test_mirror_image_peaks_are_reported_at_the_lowest_x_whatever_the_rounding():
+    from kirigami_cli.mechanics.shell.prediction import _peak
+
+    # four triangles: mirror images at x = +-3 whose strains differ by rounding,
+    # the larger one on the +x side, and a smaller peak at x = 0
+    def diag(e):
+        return np.array([[e, 0.0], [0.0, 0.0]])
+
+    strains = np.array([diag(0.02 * (1 + 1e-12)), diag(0.01), diag(0.02), diag(0.019)])
+    centroid = np.array([[3.0, 1.0], [0.0, 0.0], [-3.0, 1.0], [5.0, 5.0]])
+    zeros = np.zeros(4)
+    for order in ([0, 1, 2, 3], [2, 3, 1, 0]):
+        peak = _peak(
+            strains[order], strains[order], strains[order], zeros, centroid[order], np.ones(4, bool)
+        )
+        assert (peak.x, peak.y) == (-3.0, 1.0) and peak.value == pytest.approx(0.02)
+    # a real difference is not a tie: the larger peak wins wherever it is
+    strains[0] = diag(0.021)
+    peak = _peak(strains, strains, strains, zeros, centroid, np.ones(4, bool))
+    assert (peak.x, peak.y) == (3.0, 1.0)

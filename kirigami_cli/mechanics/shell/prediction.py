@@ -20,7 +20,7 @@ import numpy as np
 
 from kirigami_cli.mechanics import elastica, surface
 from kirigami_cli.mechanics.shell.model import ShellModel, ShellState
-from kirigami_cli.tolerances import BUCKLED_RTOL
+from kirigami_cli.tolerances import BUCKLED_RTOL, PEAK_TIE_RTOL
 
 __all__ = ["GRIP_ZONE", "TIP_ZONE", "PeakStrain", "ShellPrediction", "shell_prediction"]
 
@@ -288,7 +288,8 @@ def _peak(strain_top, strain_bottom, membrane, bending, centroid, mask) -> PeakS
     top = np.max(np.abs(np.linalg.eigvalsh(strain_top[idx])), axis=1)
     bottom = np.max(np.abs(np.linalg.eigvalsh(strain_bottom[idx])), axis=1)
     both = np.maximum(top, bottom)
-    k = int(np.argmax(both))
+    tied = np.flatnonzero(both >= np.max(both) * (1.0 - PEAK_TIE_RTOL))
+    k = int(tied[np.lexsort((centroid[idx[tied], 1], centroid[idx[tied], 0]))[0]])
     i = idx[k]
     return PeakStrain(
         value=float(both[k]),
