@@ -23,6 +23,7 @@ from kirigami_cli.design.pipeline import (
     ribbon_width_for_count,
 )
 from kirigami_cli.errors import DesignError, InputError, MethodRefused
+from kirigami_cli.geometry import contact as contact_module
 from kirigami_cli.geometry.precursor import build_precursor
 from kirigami_cli.io.documents import load_document
 from kirigami_cli.io.target_file import load_target
@@ -425,6 +426,8 @@ def test_auto_solves_no_sheet_twice_in_the_correcting_model(monkeypatch, small_o
         return real(shape, precursor, 0.9 * eps, **kw)
 
     monkeypatch.setattr(verify_module, "verify", stand_in)
+    # the stand-in's planar ribbons touch where the 3D model's would not: no refusals
+    monkeypatch.setattr(contact_module, "sheet_contacts", lambda *args: [])
     target = load_target(DROPLET)
     design = make_design(target, _opts(method="auto", tolerance=0.01, verify_model="shell"))
     tried = [t["method"] for t in design.report["methods_tried"]]
@@ -450,3 +453,23 @@ def test_the_stations_and_polish_options_reach_the_optimizer(monkeypatch):
     make_design(target, _opts(method="optimize"))
     assert seen["nodes"] == refine_module.OPTIMIZE_STATIONS == 6
     assert seen["polish"] == 0
+
+
+def test_the_3d_correction_is_told_which_sheets_the_3d_model_would_refuse(monkeypatch):
+    seen = {}
+
+    class Stop(Exception):
+        pass
+
+    def recording(*args, **kwargs):
+        seen.update(kwargs)
+        raise Stop
+
+    monkeypatch.setattr(refine_module, "refine", recording)
+    target = load_target(DESIGNS / "droplet.toml")
+    with pytest.raises(Stop):
+        make_design(target, _opts(method="optimize"))
+    assert seen["admissible"] is None and seen["correct_with"] is None
+    with pytest.raises(Stop):
+        make_design(target, _opts(method="optimize", verify_model="shell"))
+    assert callable(seen["admissible"]) and callable(seen["correct_with"])

@@ -491,7 +491,8 @@ def test_the_start_is_kept_where_the_correcting_model_finds_it_better(setup, at_
         f"the affine start in the stand-in model: {at_start[0]:.2f} % "
         "of length: "
         + (
-            "closer than the refined sheet, or its outline error lower: kept the start"
+            "closer than the refined sheet, its outline error lower, or the refined sheet's "
+            "ribbons touch in that model: kept the start"
             if kept_start
             else "the refined sheet is closer, its outline error no higher: kept it"
         )
@@ -569,3 +570,71 @@ def test_a_round_whose_search_does_not_move_spends_no_accurate_solve(setup, monk
     # the energy optimum is checked, and no round follows: its search did not move
     assert len(checked) == 1 and result.accurate_evaluations == 1
     assert result.history[-1] == result.verification.error.score
+
+
+def test_a_round_whose_ribbons_touch_in_the_correcting_model_is_not_kept(setup):
+    shape, mp, build, kwargs = setup
+    # the energy optimum, round 1 (closer, but touching), then the start (farther)
+    stand_in, calls = _scripted(shape, kwargs, [(10.0, 5.0), (9.0, 3.0), (20.0, 9.0)])
+
+    def admissible(precursor, check):
+        return len(calls) != 2  # called right after each check: round 1 touches
+
+    result = refine(
+        shape,
+        mp.outline,
+        mp.eps_re,
+        build,
+        **CORRECTED_BUDGET,
+        **kwargs,
+        correct_with=stand_in,
+        admissible=admissible,
+    )
+    assert result.history[2:] == (10.0, 9.0)  # the rounds stop at the touching one
+    assert result.precursor is calls[0] and result.verification.error.score == 10.0
+    assert not result.kept_start
+
+
+def test_a_sheet_that_would_be_refused_gives_way_to_one_that_would_not(setup):
+    shape, mp, build, kwargs = setup
+    # the energy optimum touches; round 1 does not, though farther, and is kept;
+    # round 2 is not closer; the start, farther still, does not touch
+    stand_in, calls = _scripted(shape, kwargs, [(10.0, 5.0), (11.0, 6.0), (12.0, 6.0), (13.0, 7.0)])
+
+    def admissible(precursor, check):
+        return len(calls) != 1  # the energy optimum's check touches
+
+    result = refine(
+        shape,
+        mp.outline,
+        mp.eps_re,
+        build,
+        **CORRECTED_BUDGET,
+        **kwargs,
+        correct_with=stand_in,
+        admissible=admissible,
+    )
+    assert result.precursor is calls[1] and result.verification.error.score == 11.0
+    assert not result.kept_start and result.start_accurate == 13.0
+
+
+def test_a_refused_result_gives_way_to_a_start_that_would_not_be(setup):
+    shape, mp, build, kwargs = setup
+    # every refined sheet touches; the start, farther, does not
+    stand_in, calls = _scripted(shape, kwargs, [(10.0, 5.0), (9.0, 4.0), (20.0, 9.0)])
+
+    def admissible(precursor, check):
+        return len(calls) == 3  # only the start's check does not touch
+
+    result = refine(
+        shape,
+        mp.outline,
+        mp.eps_re,
+        build,
+        **CORRECTED_BUDGET,
+        **kwargs,
+        correct_with=stand_in,
+        admissible=admissible,
+    )
+    assert result.kept_start and result.verification.error.score == 20.0
+    assert result.precursor is calls[2]

@@ -316,8 +316,13 @@ def _run_method(target: Target, method: str, opts: Options, solved: dict | None 
     if method == "optimize":
         from kirigami_cli.design.refine import refine, refine_notes
 
-        correct_with = None
+        correct_with = admissible = None
         if opts.verify_model != "energy":
+            from kirigami_cli.geometry.contact import sheet_contacts
+
+            def admissible(precursor, check):
+                # the 3D model's contacts refuse a design (refuse_contact)
+                return not sheet_contacts(check.prediction, precursor, target.sheet.thickness)
 
             def correct_with(precursor, eps):
                 key = _sheet_key(precursor, eps)
@@ -340,6 +345,7 @@ def _run_method(target: Target, method: str, opts: Options, solved: dict | None 
             build,
             boundary_samples=opts.boundary_samples,
             correct_with=correct_with,
+            admissible=admissible,
             nodes=opts.stations,
             polish=opts.polish,
             **kwargs,

@@ -46,7 +46,9 @@ the defect measured there, up to ``CORRECTION_ROUNDS``, stopping at the first
 round that does not improve. Last, where the energy search moved away from the
 start, the accurate model checks the start as well and the start is returned
 unless the result beats it there (lower surface distance, outline error no higher): so
-optimize is never worse than its start in the model that verifies it.
+optimize is never worse than its start in the model that verifies it. A sheet whose
+ribbons touch in the accurate model (which would refuse the design) is never kept
+over one whose ribbons do not (``admissible``).
 Each search costs energy-model solves (a few ms); each round one solve of the
 accurate model (seconds to minutes), the energy optimum's check one more, the
 start's another.
@@ -155,6 +157,7 @@ def refine(
     max_evaluations: int | None = None,
     boundary_samples: int | None = None,
     correct_with=None,
+    admissible=None,
     polish: int = 0,
 ) -> Refinement:
     """Refine a precursor so its energy-model prediction meets the target.
@@ -180,6 +183,11 @@ def refine(
         ``correct_with(precursor, eps) -> Verification`` by a more accurate model
         (the 3D one): the energy-model optimum is then corrected against it by
         rounds of defect correction, and the verification returned is that model's.
+    admissible : callable, optional
+        ``admissible(precursor, verification) -> bool`` for the correcting model's
+        checks: a sheet it rejects (ribbons that touch in the 3D model, which
+        would refuse the design) is never kept over one it accepts. Default:
+        every sheet.
     polish : int
         Energy-model solves (>= 0) for a search of the surface distance itself
         after the least squares (Nelder-Mead over the same parameters, from the
@@ -403,17 +411,22 @@ def refine(
     history = (first.error.score, check.error.score) if found else (first.error.score,)
     if correct_with is None:
         return Refinement(pre, eps, check, history, evaluations[0], polished=polished)
+
     # Defect correction (output space mapping): the accurate model's deviation from
     # the target minus the energy model's, at the energy optimum, is what the energy
     # model gets wrong about this sheet. Search again with it added to the residual,
     # so the energy model aims where the accurate one says the sheet will land; keep
     # the new sheet only if the accurate model finds it better, and correct again
     # from it (the defect changes with the sheet) while it keeps improving.
+    def makeable(precursor: Precursor, check: Verification) -> bool:
+        return admissible is None or bool(admissible(precursor, check))
+
     progress.report("optimize: checking with the accurate model")
     accurate = correct_with(pre, eps)
     first_accurate = len(history)
     history = (*history, accurate.error.score)
     kept = (pre, eps, accurate)
+    kept_makeable = makeable(pre, accurate)
     p_at, energy_at = p_best, check
     for _ in range(CORRECTION_ROUNDS):
         defect = deviation(kept[2]) - deviation(energy_at)
@@ -427,10 +440,14 @@ def refine(
         check_corrected = correct_with(corrected[0], corrected[1])
         history = (*history, check_corrected.error.score)
         # closer than the last kept sheet, its outline no worse than the uncorrected
-        # optimum's: what the user would get without the correction
-        if not better(check_corrected, kept[2], accurate.error.boundary_max):
+        # optimum's: what the user would get without the correction; and never a
+        # sheet the accurate model would refuse, unless the kept one is refused too
+        if not makeable(corrected[0], check_corrected):
+            break
+        if kept_makeable and not better(check_corrected, kept[2], accurate.error.boundary_max):
             break
         kept = (corrected[0], corrected[1], check_corrected)
+        kept_makeable = True
         p_at, energy_at = p_next, corrected[2]
     rounds = len(history) - first_accurate
     if kept[0] is start or pre is start:
@@ -444,7 +461,11 @@ def refine(
         at_start = correct_with(start, strain)
     except ConvergenceError:
         return Refinement(*kept, history, evaluations[0], rounds, polished=polished)
-    if better(kept[2], at_start):
+    if kept_makeable != makeable(start, at_start):
+        keep_result = kept_makeable  # the one the accurate model would not refuse
+    else:
+        keep_result = better(kept[2], at_start)
+    if keep_result:
         return Refinement(
             *kept, history, evaluations[0], rounds, at_start.error.score, polished=polished
         )
@@ -517,7 +538,8 @@ def refine_notes(result, verify_model: str) -> list[str]:
             f"the affine start in the {verify_model} model: "
             f"{result.start_accurate:.2f} % of length: "
             + (
-                "closer than the refined sheet, or its outline error lower: kept the start"
+                "closer than the refined sheet, its outline error lower, or the refined "
+                "sheet's ribbons touch in that model: kept the start"
                 if result.kept_start
                 else "the refined sheet is closer, its outline error no higher: kept it"
             )
