@@ -12,7 +12,7 @@ outline and cross-section deviations (mm), and the end floor (% of length: the
 surface distance the sheet's flat solid ends alone would leave, were all else on
 the target; no design of these sheet rules gets below it). Time: in-process design time of the
 method, verification included, median of the repeats (default 3; 1 with the 3D
-model), and as a ratio to the affine method's in the same run. ``auto`` tries
+model), and as a ratio to the affine method's in the same run (where it made one). ``auto`` tries
 affine, local and optimize in turn, stops at the first within the default
 tolerance (3 % surface distance), else keeps the closest.
 """
@@ -64,14 +64,16 @@ def main() -> None:
                 print(f"| {path.stem} | {method} | refused: {str(exc)[:70]}... | | | | | |")
                 continue
             t = statistics.median(times)
-            base = base or t
+            if method == "affine":
+                base = t
             e = d.verification.error
             floor = 100.0 * d.verification.end_floor / d.verification.target.length
             label = method if method != "auto" else f"auto ({d.mapping.method})"
             print(
                 f"| {path.stem} | {label} | {d.mapping.eps_re:.4f} | {e.surface_max:.2f} "
                 f"({e.score:.2f} %) | {e.backbone_max:.2f} / {e.boundary_max:.2f} / "
-                f"{e.cross_section_max:.2f} | {floor:.2f} | {t:.3f} | {t / base:.1f} |",
+                f"{e.cross_section_max:.2f} | {floor:.2f} | {t:.3f} | "
+                + (f"{t / base:.1f} |" if base else "no affine design |"),
                 flush=True,
             )
 
