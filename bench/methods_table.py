@@ -10,7 +10,8 @@ the 3D model (``--verify-model shell``; optimize then also corrects against it):
 the surface distance (the headline, % of length) and its parts, the backbone,
 outline and cross-section deviations (mm), and the end floor (% of length: the
 surface distance the sheet's flat solid ends alone would leave, were all else on
-the target; no design of these sheet rules gets below it). Time: in-process design time of the
+the target; an estimate, not a bound: the 3D model, whose solid ends tilt, can
+come in below it). Time: in-process design time of the
 method, verification included, median of the repeats (default 3; 1 with the 3D
 model), and as a ratio to the affine method's in the same run (where it made one). ``auto`` tries
 affine, local and optimize in turn, stops at the first within the default
