@@ -638,3 +638,22 @@ def test_a_refused_result_gives_way_to_a_start_that_would_not_be(setup):
     )
     assert result.kept_start and result.verification.error.score == 20.0
     assert result.precursor is calls[2]
+
+
+@pytest.mark.parametrize(
+    ("polished", "said"),
+    [
+        (
+            (7.343, 7.17, 15),
+            "of those, 15 searched the surface distance itself (polish): 7.34 -> 7.17",
+        ),
+        ((7.3427, 7.3412, 3), "(polish): 7.3427 -> 7.3412 % of length"),
+        ((7.3427, 7.3427, 3), "(polish): none closer than 7.34 % of length"),
+    ],
+)
+def test_the_polish_note_shows_its_gain_however_small(run, polished, said):
+    import dataclasses
+
+    result, _, _ = run
+    notes = refine_notes(dataclasses.replace(result, polished=polished), "energy")
+    assert any(said in n for n in notes), notes

@@ -503,10 +503,12 @@ def refine_notes(result, verify_model: str) -> list[str]:
         ]
     if result.polished is not None:
         before, after, solves = result.polished
+        # enough digits to show the gain, however small
+        digits = 2 if f"{before:.2f}" != f"{after:.2f}" else 4
         notes.append(
             f"of those, {solves} searched the surface distance itself (polish): "
             + (
-                f"{before:.2f} -> {after:.2f} % of length"
+                f"{before:.{digits}f} -> {after:.{digits}f} % of length"
                 if after < before
                 else f"none closer than {before:.2f} % of length"
             )
