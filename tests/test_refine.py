@@ -572,13 +572,15 @@ def test_a_round_whose_search_does_not_move_spends_no_accurate_solve(setup, monk
     assert result.history[-1] == result.verification.error.score
 
 
-def test_a_round_whose_ribbons_touch_in_the_correcting_model_is_not_kept(setup):
+def _refined_with_touching(setup, reports, touching):
+    """A refinement corrected by :func:`_scripted` ``reports``, where the checks
+    numbered in ``touching`` (1: the energy optimum's, then the rounds', then the
+    start's) find ribbons that touch; and the precursors checked."""
     shape, mp, build, kwargs = setup
-    # the energy optimum, round 1 (closer, but touching), then the start (farther)
-    stand_in, calls = _scripted(shape, kwargs, [(10.0, 5.0), (9.0, 3.0), (20.0, 9.0)])
+    stand_in, calls = _scripted(shape, kwargs, reports)
 
     def admissible(precursor, check):
-        return len(calls) != 2  # called right after each check: round 1 touches
+        return len(calls) not in touching  # asked right after each check
 
     result = refine(
         shape,
@@ -590,52 +592,29 @@ def test_a_round_whose_ribbons_touch_in_the_correcting_model_is_not_kept(setup):
         correct_with=stand_in,
         admissible=admissible,
     )
+    return result, calls
+
+
+def test_a_round_whose_ribbons_touch_in_the_correcting_model_is_not_kept(setup):
+    # the energy optimum, round 1 (closer, but touching), then the start (farther)
+    result, calls = _refined_with_touching(setup, [(10.0, 5.0), (9.0, 3.0), (20.0, 9.0)], {2})
     assert result.history[2:] == (10.0, 9.0)  # the rounds stop at the touching one
     assert result.precursor is calls[0] and result.verification.error.score == 10.0
     assert not result.kept_start
 
 
 def test_a_sheet_that_would_be_refused_gives_way_to_one_that_would_not(setup):
-    shape, mp, build, kwargs = setup
     # the energy optimum touches; round 1 does not, though farther, and is kept;
     # round 2 is not closer; the start, farther still, does not touch
-    stand_in, calls = _scripted(shape, kwargs, [(10.0, 5.0), (11.0, 6.0), (12.0, 6.0), (13.0, 7.0)])
-
-    def admissible(precursor, check):
-        return len(calls) != 1  # the energy optimum's check touches
-
-    result = refine(
-        shape,
-        mp.outline,
-        mp.eps_re,
-        build,
-        **CORRECTED_BUDGET,
-        **kwargs,
-        correct_with=stand_in,
-        admissible=admissible,
-    )
+    reports = [(10.0, 5.0), (11.0, 6.0), (12.0, 6.0), (13.0, 7.0)]
+    result, calls = _refined_with_touching(setup, reports, {1})
     assert result.precursor is calls[1] and result.verification.error.score == 11.0
     assert not result.kept_start and result.start_accurate == 13.0
 
 
 def test_a_refused_result_gives_way_to_a_start_that_would_not_be(setup):
-    shape, mp, build, kwargs = setup
     # every refined sheet touches; the start, farther, does not
-    stand_in, calls = _scripted(shape, kwargs, [(10.0, 5.0), (9.0, 4.0), (20.0, 9.0)])
-
-    def admissible(precursor, check):
-        return len(calls) == 3  # only the start's check does not touch
-
-    result = refine(
-        shape,
-        mp.outline,
-        mp.eps_re,
-        build,
-        **CORRECTED_BUDGET,
-        **kwargs,
-        correct_with=stand_in,
-        admissible=admissible,
-    )
+    result, calls = _refined_with_touching(setup, [(10.0, 5.0), (9.0, 4.0), (20.0, 9.0)], {1, 2})
     assert result.kept_start and result.verification.error.score == 20.0
     assert result.precursor is calls[2]
 
