@@ -237,7 +237,7 @@ def test_the_material_check_takes_the_3d_peak_over_ribbons_and_band(dome):
     in the band when the band carries it (the small case of the slow test above)."""
     from types import SimpleNamespace
 
-    from kirigami_cli.design.pipeline import peak_bending
+    from kirigami_cli.design.report import peak_bending
     from kirigami_cli.design.verify import TargetShape, compare, outer_upper
 
     model, _, pred = dome

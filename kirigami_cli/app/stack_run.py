@@ -22,7 +22,7 @@ from kirigami_cli.defaults import (
     SVG_MARGIN,
 )
 from kirigami_cli.design.flat_sheet import make_precursor_design
-from kirigami_cli.design.pipeline import grip_distance
+from kirigami_cli.design.report import grip_distance
 from kirigami_cli.design.target import StackSpec
 from kirigami_cli.errors import InputError
 from kirigami_cli.geometry.layout import CutLayout, Label, Operation

@@ -11,7 +11,8 @@ from __future__ import annotations
 import numpy as np
 
 from kirigami_cli import __version__
-from kirigami_cli.design.pipeline import Design, layout_report, min_slit_length, ribbon_width
+from kirigami_cli.design.pipeline import Design, min_slit_length, ribbon_width
+from kirigami_cli.design.report import layout_report
 from kirigami_cli.design.target import PrecursorSpec
 from kirigami_cli.geometry.precursor import build_precursor
 from kirigami_cli.geometry.units import lay_out_stack, lay_out_units
