@@ -10,7 +10,7 @@ from pathlib import Path
 
 import click
 
-from kirigami_cli import __version__, defaults
+from kirigami_cli import __version__, cli_options, defaults
 from kirigami_cli.app.terminal import (
     Terminated,
     handle_termination,
@@ -72,55 +72,6 @@ def _print_run(run, files, quiet: bool) -> None:
         click.echo(f"kirigami: warning: {printable(warning)}", err=True)
 
 
-_output_dir = click.option(
-    "-o",
-    "--output-dir",
-    # readable=False: a write-only directory is fine for writing (a permission
-    # problem there is an output error, exit 4, found when writing).
-    type=click.Path(file_okay=False, readable=False, path_type=Path),
-    default=Path("."),
-    show_default=True,
-    help="Directory for the output files (created if missing).",
-)
-
-
-def _sheet_options(source: str, material_source: str):
-    """The sheet overrides ``design`` and ``predict`` share; ``source`` says where a
-    width comes from when the option is not given, ``material_source`` the material
-    and thickness."""
-
-    def apply(command):
-        for option in reversed(
-            [
-                click.option(
-                    "--thickness",
-                    type=float,
-                    help=f"Sheet thickness in mm (default: {material_source}, else the "
-                    "material's).",
-                ),
-                click.option(
-                    "--material",
-                    help=f"Material preset: PET or PDMS (default: {material_source}, else PET).",
-                ),
-                click.option(
-                    "--ribbon-width", type=float, help=f"Ribbon width in mm (default: {source})."
-                ),
-                click.option(
-                    "--cut-width", type=float, help=f"Slit width in mm (default: {source})."
-                ),
-                click.option(
-                    "--boundary-width",
-                    type=float,
-                    help=f"Boundary ribbon width in mm (default: {source}).",
-                ),
-            ]
-        ):
-            command = option(command)
-        return command
-
-    return apply
-
-
 class _Group(click.Group):
     """Every error becomes one line on stderr and a distinct exit code, never a traceback.
 
@@ -149,39 +100,6 @@ class _Group(click.Group):
         finally:
             restore_handlers(handlers)
         sys.exit(result if isinstance(result, int) else 0)
-
-
-#: The energy model's resolution, for the commands that run it.
-_boundary_samples = click.option(
-    "--boundary-samples",
-    type=int,
-    default=defaults.BOUNDARY_SAMPLES,
-    show_default=True,
-    help="Boundary segments per half of the energy model.",
-)
-
-
-def _grip_options(model: str):
-    """``--grip`` and ``--grip-size``, how the 3D model holds the sheet, for the
-    commands that run it; ``model`` starts their help (where they apply)."""
-
-    def apply(command):
-        command = click.option(
-            "--grip-size",
-            type=float,
-            help=f"{model}: radius of the held patch (point), depth of the jaws' faces "
-            "(jaw) or of the clamp (clamp) in mm [default: the boundary width; twice it "
-            "for jaw].",
-        )(command)
-        return click.option(
-            "--grip",
-            type=click.Choice(defaults.GRIPS),
-            help=f"{model}: hold a patch round each grip point (point); that and keep the "
-            "ends in the grip plane, free to slide (jaw); or clamp the whole ends rigidly "
-            f"(clamp) [default: {defaults.GRIP}].",
-        )(command)
-
-    return apply
 
 
 def _fail(message: str, code: int):
@@ -216,7 +134,7 @@ _SHEET_KEYS = (
     "--format dxf,svg --preview"
 )
 @click.argument("target", type=click.Path(dir_okay=False, path_type=Path))
-@_output_dir
+@cli_options.output_dir
 @click.option(
     "--format",
     "formats",
@@ -225,7 +143,7 @@ _SHEET_KEYS = (
     help="Comma-separated outputs: dxf, svg, json (report), png (preview).",
 )
 @click.option("--preview", is_flag=True, help="Also write a PNG preview (same as adding png).")
-@_sheet_options("the file's [sheet] table", "the file's [sheet] table")
+@cli_options.sheet_options("the file's [sheet] table", "the file's [sheet] table")
 @click.option("--ribbon-count", type=int, help="Number of ribbons (instead of a width).")
 @click.option(
     "--min-slit-length",
@@ -317,8 +235,8 @@ _SHEET_KEYS = (
     "after the search on the surface distance itself; each costs about five of the "
     "search's trials.",
 )
-@_boundary_samples
-@_grip_options("With --verify-model shell, the 3D model")
+@cli_options.boundary_samples
+@cli_options.grip_options("With --verify-model shell, the 3D model")
 @click.option("-q", "--quiet", is_flag=True, help="Print nothing on success.")
 def design(target, output_dir, formats, preview, no_verify, quiet, **options):
     """Design the flat precursor of TARGET (a .toml file) and write its cut files.
@@ -425,7 +343,7 @@ def _strains(value: str) -> list[float]:
     show_default=True,
     help="--model auto: largest known error accepted (% of the sheet's length).",
 )
-@_output_dir
+@cli_options.output_dir
 @click.option(
     "--format",
     "formats",
@@ -433,11 +351,11 @@ def _strains(value: str) -> list[float]:
     show_default=True,
     help="Comma-separated outputs: ply, obj, stl (surface mesh), csv (profiles), png, json.",
 )
-@_sheet_options(
+@cli_options.sheet_options(
     "the target's [sheet] table or the report; inferred from a DXF",
     "the target's [sheet] table or the report",
 )
-@_boundary_samples
+@cli_options.boundary_samples
 @click.option(
     "--buckling", is_flag=True, help="Report when each ribbon buckles, and the critical strain."
 )
@@ -453,7 +371,7 @@ def _strains(value: str) -> list[float]:
     show_default=True,
     help="3D model: each ribbon is 2 x this many elements wide.",
 )
-@_grip_options("3D model")
+@cli_options.grip_options("3D model")
 @click.option("-q", "--quiet", is_flag=True, help="Print nothing on success.")
 def predict(
     source,
@@ -565,7 +483,7 @@ def predict(
     show_default=True,
     help="3D model's grip (as predict's).",
 )
-@_output_dir
+@cli_options.output_dir
 @click.option(
     "--format",
     "formats",
@@ -574,7 +492,7 @@ def predict(
     help="Comma-separated design outputs: dxf, svg, json, png (NAME.toml is always "
     "written; NAME-closing.csv with --strain).",
 )
-@_sheet_options("the bundled gripper's", "the bundled gripper's")
+@cli_options.sheet_options("the bundled gripper's", "the bundled gripper's")
 @click.option("-q", "--quiet", is_flag=True, help="Print nothing on success.")
 def gripper(k_bo, width, gap, name, strain_text, grip, output_dir, formats, quiet, **sheet):
     """Lay out a gripper of normalised boundary curvature K_BO, and how far it closes.

@@ -1,7 +1,8 @@
 """The folder list is the architecture: layers, no cycles, small modules.
 
 Layers, lowest first: ``errors``/``tolerances``/``limits``/``defaults``/``validation``;
-``geometry`` and ``mechanics`` (numerics); ``design``; ``io``; ``app``; ``cli``.
+``geometry`` and ``mechanics`` (numerics); ``design``; ``io``; ``app``; ``cli`` (with
+``cli_options``, the options commands share).
 A module imports only from its own layer or below, so numerics never see click,
 file formats or the command line.
 """
@@ -46,7 +47,7 @@ def layer(module: str) -> str:
     parts = module.split(".")
     if len(parts) == 1:
         return "base"  # the package itself: its version
-    if parts[1] in ("cli", "__main__"):
+    if parts[1] in ("cli", "cli_options", "__main__"):
         return "cli"
     if parts[1] in ("geometry", "mechanics", "design", "io", "app"):
         return parts[1]
