@@ -270,8 +270,12 @@ def refine(
     y_target = np.interp(stations, target.upper[:, 0], target.upper[:, 1])
     cache: dict[bytes, tuple[Precursor, float, Verification] | None] = {}
 
+    def key_of(p: np.ndarray) -> bytes:
+        """Parameters to the rounding below which two are the same trial."""
+        return np.round(p, 12).tobytes()
+
     def candidate(p: np.ndarray, begin=None):
-        key = np.round(p, 12).tobytes()
+        key = key_of(p)
         if key in cache:
             return cache[key]
         eps = strain * float(np.exp(p[-1]))
@@ -431,7 +435,7 @@ def refine(
     for _ in range(CORRECTION_ROUNDS):
         defect = deviation(kept[2]) - deviation(energy_at)
         p_next = search(p_at, defect, vary_strain=CORRECT_STRAIN)
-        if np.array_equal(np.round(p_next, 12), np.round(p_at, 12)):
+        if key_of(p_next) == key_of(p_at):
             break  # the search did not move: no corrected sheet to check
         corrected = candidate(p_next)
         if corrected is None:
@@ -450,9 +454,27 @@ def refine(
         kept_makeable = True
         p_at, energy_at = p_next, corrected[2]
     rounds = len(history) - first_accurate
+
+    def result(
+        sheet: tuple[Precursor, float, Verification],
+        start_accurate: float | None = None,
+        kept_start: bool = False,
+    ) -> Refinement:
+        return Refinement(
+            sheet[0],
+            sheet[1],
+            sheet[2],
+            history,
+            evaluations[0],
+            accurate_evaluations=rounds,
+            start_accurate=start_accurate,
+            kept_start=kept_start,
+            polished=polished,
+        )
+
     if kept[0] is start or pre is start:
         # the start is the result, or the rounds began from it (checked above)
-        return Refinement(*kept, history, evaluations[0], rounds, polished=polished)
+        return result(kept)
     # The energy model found this sheet better than the start, and the rounds kept
     # it only against the uncorrected optimum: the accurate model may still put the
     # start nearer the target (the droplet held by jaws). One more solve settles it.
@@ -460,26 +482,14 @@ def refine(
     try:
         at_start = correct_with(start, strain)
     except ConvergenceError:
-        return Refinement(*kept, history, evaluations[0], rounds, polished=polished)
+        return result(kept)
     if kept_makeable != makeable(start, at_start):
         keep_result = kept_makeable  # the one the accurate model would not refuse
     else:
         keep_result = better(kept[2], at_start)
     if keep_result:
-        return Refinement(
-            *kept, history, evaluations[0], rounds, at_start.error.score, polished=polished
-        )
-    return Refinement(
-        start,
-        strain,
-        at_start,
-        history,
-        evaluations[0],
-        rounds,
-        at_start.error.score,
-        True,
-        polished,
-    )
+        return result(kept, at_start.error.score)
+    return result((start, strain, at_start), at_start.error.score, kept_start=True)
 
 
 def refine_notes(result, verify_model: str) -> list[str]:

@@ -30,7 +30,7 @@ from kirigami_cli.geometry.precursor import (
     build_precursor,
     inner_region,
     slit_grid,
-    vertical_span,
+    vertical_spans,
 )
 
 __all__ = ["UnitLayout", "joined_outline", "lay_out_stack", "lay_out_units"]
@@ -160,8 +160,8 @@ def lay_out_stack(
         inner = inner_region(Polygon(unit), boundary_width)
         lo, _, hi, _ = inner.bounds
         own = 0
-        for x in xs[(xs >= lo + margin) & (xs <= hi - margin)]:
-            span = vertical_span(inner, float(x))
+        mine = xs[(xs >= lo + margin) & (xs <= hi - margin)]
+        for x, span in zip(mine, vertical_spans(inner, mine), strict=True):
             if span is not None and span[1] - span[0] >= min_slit_length:
                 cuts.append((float(x), span[0], span[1], k))
                 own += 1
