@@ -2,12 +2,21 @@
 
 from __future__ import annotations
 
+import os
 import shutil
 import sys
 from pathlib import Path
 
 import numpy as np
 import pytest
+from hypothesis import settings
+
+# CI replays the same examples every run (a landing must not hang on a new random
+# draw); a developer's run keeps drawing new ones, and keeps any failure it finds
+# in .hypothesis/ to replay
+settings.register_profile("ci", derandomize=True)
+if os.environ.get("CI"):
+    settings.load_profile("ci")
 
 ROOT = Path(__file__).resolve().parent.parent
 DESIGNS = ROOT / "designs"

@@ -274,10 +274,11 @@ def vertical_spans(region: Polygon, xs: np.ndarray) -> list[tuple[float, float] 
     """:func:`vertical_span` at each of ``xs``, shape (n,) (mm).
 
     Where the line crosses the region in several pieces (a re-entrant outline),
-    the longest. The crossings of all lines with the region's rings are found at
-    once (each edge counted half-open in X, so a line through a vertex crosses
-    once per side it passes); a line through a vertex exactly, where touching
-    and crossing differ, is left to shapely's intersection instead.
+    the longest (of equally long ones, the lowest). The crossings of all lines
+    with the region's rings are found at once (each edge counted half-open in X,
+    so a line through a vertex crosses once per side it passes); a line through a
+    vertex exactly, where touching and crossing differ, is left to shapely's
+    intersection instead.
     """
     rings = [np.asarray(region.exterior.coords)] + [np.asarray(r.coords) for r in region.interiors]
     a = np.vstack([r[:-1] for r in rings])
@@ -300,7 +301,8 @@ def vertical_spans(region: Polygon, xs: np.ndarray) -> list[tuple[float, float] 
             out.append(None)
             continue
         lengths = ys[1::2] - ys[0::2]
-        k = int(np.argmax(lengths))
+        # the longest, ties (a sheet symmetric about the X axis) to the lowest
+        k = int(np.flatnonzero(lengths >= lengths.max() - GEOM_TOL)[0])
         out.append(None if lengths[k] <= GEOM_TOL else (float(ys[2 * k]), float(ys[2 * k + 1])))
     return out
 
@@ -312,10 +314,13 @@ def _vertical_span_exact(region: Polygon, x: float) -> tuple[float, float] | Non
     if cut.is_empty or cut.length <= GEOM_TOL:
         return None
     if cut.geom_type != "LineString":
-        # Several pieces: a re-entrant outline. Use the longest piece.
-        cut = max(getattr(cut, "geoms", [cut]), key=lambda g: g.length)
-        if cut.geom_type != "LineString":
+        # Several pieces: a re-entrant outline. Use the longest piece, ties to the
+        # lowest, as the batched search does.
+        pieces = [g for g in getattr(cut, "geoms", [cut]) if g.geom_type == "LineString"]
+        if not pieces:
             return None
+        longest = max(g.length for g in pieces)
+        cut = min((g for g in pieces if g.length >= longest - GEOM_TOL), key=lambda g: g.bounds[1])
     ys = np.asarray(cut.coords)[:, 1]
     return float(ys.min()), float(ys.max())
 
