@@ -13,6 +13,11 @@ JOIN_TOL = 1e-3
 #: Geometry closer than this is treated as touching (mm).
 GEOM_TOL = 1e-9
 
+#: Two mesh vertices within this share of the sheet's size of each other's mirror
+#: image across Y = 0 are mirror images (both sides are laid out alike, so they
+#: differ by rounding only).
+MIRROR_RTOL = 1e-9
+
 #: Relative tolerance of scalar root solves (eta_x, m from ratios).
 ROOT_RTOL = 1e-13
 

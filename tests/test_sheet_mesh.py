@@ -113,3 +113,20 @@ def test_a_sheet_of_stacked_units_is_meshed_round_every_slot():
         mine = centroid[mesh.ribbon_of == ribbon.index]
         assert mine.size and np.all(np.abs(mine[:, 0] - ribbon.x) < 0.5 * ribbon.width)
         assert np.all((mine[:, 1] > ribbon.y_start) & (mine[:, 1] < ribbon.y_end))
+
+
+@pytest.mark.parametrize("kind", ["circle", "square", "biconcave"])
+@pytest.mark.parametrize("refinement", [1, 2])
+def test_a_sheet_symmetric_about_the_x_axis_has_mirror_image_vertices(kind, refinement):
+    mesh = mesh_precursor(basic_precursor(kind), refinement)
+    image = mesh.mirror
+    assert image is not None
+    v = mesh.vertices
+    assert np.allclose(v[image], v * [1.0, -1.0], atol=1e-9)
+    assert np.array_equal(image[image], np.arange(len(v)))
+
+
+def test_a_lopsided_sheet_has_no_mirror():
+    outline = np.array([[-10.0, -6.0], [10.0, -6.0], [10.0, 9.0], [-10.0, 9.0]])
+    p = build_precursor(outline, ribbon_width=1.5, cut_width=0.2, boundary_width=1.0)
+    assert mesh_precursor(p, 1).mirror is None

@@ -199,3 +199,47 @@ def test_clamped_strip_buckles_into_the_closed_form_elastica():
     # side: which one is rounding's choice, and not what this test is about
     height = np.max(np.abs(shell.positions(u)[:, 2]))
     assert height == pytest.approx(expected, rel=0.02)
+
+
+def _twist_stiffness(verts, tris, length, width, angle=0.02):
+    """GJ (N mm^2) of a strip along X from the energy of twisting one end by ``angle``
+    about the strip's axis, the other end held: ``E = GJ angle^2 / (2 length)``."""
+    shell = ShellEnergy(verts, tris, **PET)
+    u = shell.flat_state()
+    ends = np.flatnonzero((verts[:, 0] < 1e-9) | (verts[:, 0] > length - 1e-9))
+    turn = np.where(verts[ends, 0] > 0.5 * length, angle, 0.0)
+    across = verts[ends, 1] - 0.5 * width
+    u[3 * ends + 1] = 0.5 * width + across * np.cos(turn)
+    u[3 * ends + 2] = across * np.sin(turn)
+    fixed = (3 * ends[:, None] + np.arange(3)).ravel()
+    free = np.setdiff1d(np.arange(shell.size), fixed)
+    res = minimize(lambda v: sum(shell.energy(v)), shell.gradient, shell.hessian, u, free, tol=1e-8)
+    return 2.0 * sum(shell.energy(res.u)) * length / angle**2
+
+
+def test_a_twisted_strip_has_the_plates_torsional_stiffness():
+    """Twisting is bending on the diagonals here: a strip 1.5 mm wide resists twist
+    with the Kirchhoff plate's ``G w t^3 / 3`` (the ribbons' tilt depends on it).
+    Diagonals all one way meet it; the zig-zag the sheet mesher lays between a
+    ribbon's offset vertex lines comes within 12 % above it."""
+    from kirigami_cli.geometry.sheet_mesh import _zip
+
+    length, width = 20.0, 1.5
+    shear = PET["youngs_modulus"] / (2.0 * (1.0 + PET["poisson"]))
+    plate = shear * width * PET["thickness"] ** 3 / 3.0
+    verts, tris = grid(21, 3, length=length, width=width, alternate=False)
+    assert _twist_stiffness(verts, tris, length, width) == pytest.approx(plate, rel=0.01)
+    # as a ribbon is meshed: three lines along it (X across, Y along), the middle
+    # one's vertices evenly spaced from a third of a step in from each end
+    lines, pts = [], []
+    for k, inset in enumerate((0.0, 0.35, 0.0)):
+        n = int(np.ceil((length - 2.0 * inset) / 1.5))
+        ys = np.unique(np.concatenate([[0.0, length], np.linspace(inset, length - inset, n + 1)]))
+        lines.append(np.arange(len(pts), len(pts) + ys.size))
+        pts += [(0.5 * width * k, y) for y in ys]
+    verts = np.array(pts)
+    tris = np.array(_zip(lines[0], lines[1], verts, True) + _zip(lines[1], lines[2], verts, True))
+    # turned to run along X (swapping the axes reverses the triangles' orientation)
+    verts, tris = verts[:, ::-1].copy(), tris[:, ::-1].copy()
+    ratio = _twist_stiffness(verts, tris, length, width) / plate
+    assert 1.0 < ratio < 1.12

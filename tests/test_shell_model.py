@@ -201,6 +201,37 @@ def test_jaws_keep_the_ends_in_the_grip_plane():
     assert shell_prediction(model, state).curvature_sign == 1
 
 
+def test_sway_is_the_distance_from_the_mirror_image(dome):
+    from kirigami_cli.mechanics.shell.prediction import _sway
+
+    model, _, pred = dome
+    mirror, rest = model.mesh.mirror, model.mesh.vertices
+    assert mirror is not None  # the circle is symmetric about the X axis
+    assert pred.report()["sway_mm"] == pred.sway
+    # a state as symmetric as the sheet, then its upper half moved 0.4 mm sideways
+    x = np.column_stack([rest, np.sin(rest[:, 0]) * np.cos(rest[:, 1])])
+    assert _sway(x, mirror, rest)[0] == pytest.approx(0.0, abs=1e-12)
+    x[rest[:, 1] > 1e-9, 1] += 0.4
+    sway, at = _sway(x, mirror, rest)
+    assert sway == pytest.approx(0.4, abs=1e-9) and at[1] != 0.0
+    assert _sway(x, None, rest) == (None, None)
+
+
+def test_a_swayed_sheet_gets_a_note_and_a_symmetric_one_does_not():
+    from types import SimpleNamespace
+
+    from kirigami_cli.app.predict_run import SWAY, sway_note
+
+    swayed = SimpleNamespace(sway=8.03, sway_at=(-1.88, 2.97), grip="point")
+    note = sway_note(swayed)
+    assert note is not None
+    assert "swayed to one side" in note and "8.03 mm" in note and "x = -1.88 mm" in note
+    assert "--grip jaw" in note
+    assert "--grip jaw" not in sway_note(SimpleNamespace(**{**vars(swayed), "grip": "jaw"}))
+    assert sway_note(SimpleNamespace(**{**vars(swayed), "sway": SWAY})) is None
+    assert sway_note(SimpleNamespace(**{**vars(swayed), "sway": None})) is None
+
+
 def test_a_rolled_sheet_gets_a_warning_and_a_sunk_one_does_not(dome):
     from types import SimpleNamespace
 

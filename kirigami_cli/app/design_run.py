@@ -12,6 +12,7 @@ from collections.abc import Callable, Iterable
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from kirigami_cli.app.predict_run import sway_note
 from kirigami_cli.defaults import (
     BOUNDARY_SAMPLES,
     DESIGN_FORMATS,
@@ -328,6 +329,8 @@ class DesignRun:
             held = f", {self.options.grip} grips" if other_grip else ""
             lines.append(f"  verified ({check.model} model at eps_re{held}): {e.summary()}")
             lines.append(f"    {check.end_floor_note()}")
+            if note := sway_note(check.prediction):
+                lines.append(f"    {note}")
         else:
             lines.append("  not verified (--no-verify)")
         lines += [f"  {note}" for note in d.notes]

@@ -77,6 +77,11 @@ class PredictionRun:
         out = list(self.source.warnings)
         if self.model == "shell":
             out += _rolled(self.predictions)
+            out += [
+                f"at eps = {p.strain:.4g} {note}"
+                for p in self.predictions[-1:]
+                if (note := sway_note(p))
+            ]
         if self.contacts:
             out.append(
                 describe_contacts(
@@ -276,6 +281,29 @@ def _rolled(predictions) -> list[str]:
                 "can, and the roll depends on the mesh; --grip jaw keeps the ends flat"
             ]
     return []
+
+
+#: A 3D state farther than this from its own mirror image, of a mirror-symmetric
+#: sheet, has swayed to one side (mm).
+SWAY = 1.0
+
+
+def sway_note(prediction) -> str | None:
+    """One clause where the 3D model's sheet, mirror-symmetric flat, swayed to one
+    side (docs/shell-model.md, "Sway"); None where it did not, or has no mirror."""
+    sway = getattr(prediction, "sway", None)
+    if sway is None or sway <= SWAY:
+        return None
+    x, _ = prediction.sway_at
+    held = (
+        "held at two points its ends can turn; --grip jaw keeps them in the grip plane"
+        if prediction.grip == "point"
+        else f"held by its {prediction.grip} grips"
+    )
+    return (
+        f"the sheet swayed to one side: mirror-symmetric flat, it is up to {sway:.2f} mm "
+        f"from its mirror image in 3D (at x = {x:.3g} mm); {held}"
+    )
 
 
 def _at(peak) -> str:

@@ -19,12 +19,14 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from functools import cached_property
 
 import numpy as np
 from shapely.geometry import LineString, Polygon
 
 from kirigami_cli.errors import MethodRefused
 from kirigami_cli.geometry.precursor import Precursor, inner_region
+from kirigami_cli.tolerances import MIRROR_RTOL
 
 __all__ = ["SheetMesh", "mesh_precursor"]
 
@@ -64,6 +66,23 @@ class SheetMesh:
             c[:, 0] - a[:, 0]
         )
         return float(0.5 * cross.sum())
+
+    @cached_property
+    def mirror(self) -> np.ndarray | None:
+        """Index of each vertex's mirror image across Y = 0, shape (n,), where the
+        vertices are mirror-symmetric about the X axis (a sheet symmetric about it:
+        both sides' lines are laid out alike); None where they are not.
+
+        The triangles need not be: the zipper's diagonals run one way on both sides
+        of the axis, and a column with an odd count of elements along it has one
+        element across the axis.
+        """
+        v = self.vertices
+        scale = MIRROR_RTOL * max(float(np.max(np.abs(v))), 1.0)
+        key = {tuple(k): i for i, k in enumerate(np.round(v / scale).astype(np.int64).tolist())}
+        flipped = np.round(np.column_stack([v[:, 0], -v[:, 1]]) / scale).astype(np.int64)
+        image = np.array([key.get(tuple(k), -1) for k in flipped.tolist()], dtype=np.int64)
+        return None if np.any(image < 0) else image
 
     @property
     def outer_loop(self) -> np.ndarray:

@@ -116,6 +116,12 @@ class ShellPrediction:
     grip_size: float
     vertices: int
     newton_iterations: int
+    #: Of a sheet whose mesh is mirror-symmetric about the X axis: the largest
+    #: distance of a vertex from the mirror image of its own mirror vertex (mm),
+    #: 0 for a state as symmetric as its sheet, and that vertex's flat (X, Y); None
+    #: for a sheet without that symmetry.
+    sway: float | None = None
+    sway_at: tuple[float, float] | None = None
     #: Of a sheet of stacked units: K at each unit's centre (1/mm^2), its sign as
     #: ``curvature_sign``'s, and the unit whose K is the sheet's
     #: ``gaussian_curvature`` (the one nearest the centre).
@@ -242,6 +248,8 @@ class ShellPrediction:
             "ribbons": self.ribbon_table(),
             "energy_nmm": {"membrane": self.energy_membrane, "bending": self.energy_bending},
             "newton_iterations": self.newton_iterations,
+            "sway_mm": self.sway,
+            "sway_at_mm": None if self.sway_at is None else list(self.sway_at),
         } | (
             {
                 "unit_curvature_per_mm2": [
@@ -410,6 +418,7 @@ def shell_prediction(model: ShellModel, state: ShellState) -> ShellPrediction:
     rib_peak = np.zeros(n_r)
     np.maximum.at(rib_peak, mesh.ribbon_of[in_ribbon], bending[in_ribbon])
 
+    sway, sway_at = _sway(x, mesh.mirror, rest)
     loop = mesh.outer_loop
     z = x[loop, 2]
     lo, hi = int(np.argmin(z)), int(np.argmax(z))
@@ -456,4 +465,18 @@ def shell_prediction(model: ShellModel, state: ShellState) -> ShellPrediction:
         unit_curvature=unit_k,
         unit_curvature_sign=unit_sign,
         centre_unit=centre_unit,
+        sway=sway,
+        sway_at=sway_at,
     )
+
+
+def _sway(x: np.ndarray, mirror: np.ndarray | None, rest: np.ndarray):
+    """How far the state ``x`` (n, 3) is from its own mirror image across the XZ
+    plane (mm), and where (flat X, Y); ``(None, None)`` without a ``mirror`` map.
+    Ties go to the lowest vertex index (the mesh's order is deterministic)."""
+    if mirror is None:
+        return None, None
+    image = x[mirror] * np.array([1.0, -1.0, 1.0])
+    gap = np.linalg.norm(x - image, axis=1)
+    i = int(np.argmax(gap))
+    return float(gap[i]), (float(rest[i, 0]), float(rest[i, 1]))
