@@ -14,9 +14,10 @@ JOIN_TOL = 1e-3
 GEOM_TOL = 1e-9
 
 #: Two mesh vertices within this share of the sheet's size of each other's mirror
-#: image across Y = 0 are mirror images (both sides are laid out alike, so they
-#: differ by rounding only).
-MIRROR_RTOL = 1e-9
+#: image across Y = 0 are mirror images: both sides are laid out alike, so they
+#: differ by rounding only (up to 2e-9 of the size, on a vase's straight grip
+#: edges), and no two vertices are this close otherwise.
+MIRROR_RTOL = 1e-6
 
 #: Relative tolerance of scalar root solves (eta_x, m from ratios).
 ROOT_RTOL = 1e-13

@@ -24,9 +24,10 @@ def material(p):
 
 @pytest.mark.parametrize("kind", ["circle", "square", "biconcave"])
 @pytest.mark.parametrize("refinement", [1, 2])
-def test_triangles_tile_the_material(kind, refinement):
+@pytest.mark.parametrize("mirrored", [False, True])
+def test_triangles_tile_the_material(kind, refinement, mirrored):
     p = basic_precursor(kind)
-    mesh = mesh_precursor(p, refinement)
+    mesh = mesh_precursor(p, refinement, mirrored=mirrored)
     tris = shapely.polygons(mesh.vertices[mesh.triangles])
     covered = shapely.union_all(tris)
     mat = material(p)
@@ -130,3 +131,22 @@ def test_a_lopsided_sheet_has_no_mirror():
     outline = np.array([[-10.0, -6.0], [10.0, -6.0], [10.0, 9.0], [-10.0, 9.0]])
     p = build_precursor(outline, ribbon_width=1.5, cut_width=0.2, boundary_width=1.0)
     assert mesh_precursor(p, 1).mirror is None
+
+
+@pytest.mark.parametrize("kind", ["circle", "square", "biconcave"])
+@pytest.mark.parametrize("refinement", [1, 2])
+def test_a_mirrored_mesh_has_mirror_image_triangles_and_the_default_does_not(kind, refinement):
+    p = basic_precursor(kind)
+    faces = {}
+    for mirrored in (False, True):
+        mesh = mesh_precursor(p, refinement, mirrored=mirrored)
+        image = mesh.mirror
+        assert image is not None
+        own = {tuple(sorted(t)) for t in mesh.triangles.tolist()}
+        faces[mirrored] = sum(tuple(sorted(t)) not in own for t in image[mesh.triangles].tolist())
+        if mirrored:
+            # the axis is a line of vertices on every column
+            v = mesh.vertices
+            xs = np.unique(np.round(v[:, 0], 9))
+            assert np.array_equal(np.unique(np.round(v[np.abs(v[:, 1]) < 1e-12, 0], 9)), xs)
+    assert faces[True] == 0 and faces[False] > 0

@@ -299,6 +299,9 @@ def test_the_3d_check_holds_the_sheet_as_asked():
     point, jaw = held["point"].as_dict(), held["jaw"].as_dict()
     assert point["grip"] == "point" and point["grip_size_mm"] == 0.75
     assert jaw["grip"] == "jaw" and jaw["grip_size_mm"] == 1.5
+    sway = held["point"].prediction.sway
+    assert sway is not None and point["sway_mm"] == sway
+    assert "sway_mm" not in verify(shape, small_circle(), 0.2, **PET).as_dict()
     # jaws keep the ends in the grip plane: the sheet takes another shape
     lift = {g: v.prediction.lift_min for g, v in held.items()}
     assert lift["jaw"] != pytest.approx(lift["point"], rel=1e-3)

@@ -296,7 +296,7 @@ def sway_note(prediction) -> str | None:
         return None
     x, _ = prediction.sway_at
     held = (
-        "held at two points its ends can turn; --grip jaw keeps them in the grip plane"
+        "held at two points its ends may tilt out of the grip plane; --grip jaw keeps them in it"
         if prediction.grip == "point"
         else f"held by its {prediction.grip} grips"
     )

@@ -126,6 +126,7 @@ class Verification:
         if size is not None:
             out["grip"] = getattr(self.prediction, "grip", None)
             out["grip_size_mm"] = float(size)
+            out["sway_mm"] = getattr(self.prediction, "sway", None)
         return out
 
 

@@ -22,6 +22,7 @@ from dataclasses import dataclass, field
 from functools import cached_property
 
 import numpy as np
+from scipy.spatial import cKDTree
 from shapely.geometry import LineString, Polygon
 
 from kirigami_cli.errors import MethodRefused
@@ -78,11 +79,9 @@ class SheetMesh:
         element across the axis.
         """
         v = self.vertices
-        scale = MIRROR_RTOL * max(float(np.max(np.abs(v))), 1.0)
-        key = {tuple(k): i for i, k in enumerate(np.round(v / scale).astype(np.int64).tolist())}
-        flipped = np.round(np.column_stack([v[:, 0], -v[:, 1]]) / scale).astype(np.int64)
-        image = np.array([key.get(tuple(k), -1) for k in flipped.tolist()], dtype=np.int64)
-        return None if np.any(image < 0) else image
+        tol = MIRROR_RTOL * max(float(np.ptp(v[:, 0])), float(np.ptp(v[:, 1])))
+        gap, image = cKDTree(v).query(v * np.array([1.0, -1.0]), distance_upper_bound=tol)
+        return None if np.any(~np.isfinite(gap)) else image.astype(np.int64)
 
     @property
     def outer_loop(self) -> np.ndarray:
@@ -174,23 +173,28 @@ def _cap_lines(poly: Polygon, a: float, b: float, step: float) -> np.ndarray:
     return np.asarray(out)
 
 
-def _line_ys(breaks: list[tuple[float, float, float]]) -> np.ndarray:
-    """Vertex Y on one line from pieces ``(y_from, y_to, step)``, in order."""
+def _line_ys(breaks: list[tuple[float, float, float]], mirrored: bool = False) -> np.ndarray:
+    """Vertex Y on one line from pieces ``(y_from, y_to, step)``, in order;
+    ``mirrored``: a piece across Y = 0 divided on each side of it (a vertex on the
+    axis, the same vertices on both sides)."""
     ys = [np.array([breaks[0][0]])]
     for a, b, step in breaks:
-        if b > a:
+        if mirrored and a < 0.0 < b:
+            ys += [_divide(a, 0.0, step)[1:], _divide(0.0, b, step)[1:]]
+        elif b > a:
             ys.append(_divide(a, b, step)[1:])
     return np.concatenate(ys)
 
 
 def _zip(
-    left: np.ndarray, right: np.ndarray, pts: np.ndarray, prefer_left: bool
+    left: np.ndarray, right: np.ndarray, pts: np.ndarray, prefer_left: bool, mirrored: bool = False
 ) -> list[tuple[int, int, int]]:
     """Triangles between two vertex chains (indices, ascending Y) on lines left < right.
 
     Each step adds the shorter diagonal; a tie goes to the left chain or the right
-    one as ``prefer_left`` says (opposite on the two halves of a sheet, so that a
-    mirror-symmetric sheet gets a mirror-symmetric mesh).
+    one as ``prefer_left`` says (opposite on the two halves of a sheet along X, so
+    that a sheet symmetric about the Y axis gets a mesh symmetric about it), and
+    with ``mirrored`` the other way below the X axis.
     """
     tris = []
     i = j = 0
@@ -203,7 +207,10 @@ def _zip(
             d_left = np.sum((pts[left[i + 1]] - pts[right[j]]) ** 2)
             d_right = np.sum((pts[right[j + 1]] - pts[left[i]]) ** 2)
             if abs(d_left - d_right) <= 1e-9 * (d_left + d_right):
-                advance_left = prefer_left
+                # mirrored: the other way below the X axis (the mirror image of a
+                # diagonal across Y = 0 is the other diagonal)
+                below = mirrored and pts[left[i], 1] + pts[right[j], 1] + pts[left[i + 1], 1] < 0
+                advance_left = prefer_left != below
             else:
                 advance_left = d_left < d_right
         if advance_left:
@@ -216,7 +223,11 @@ def _zip(
 
 
 def mesh_precursor(
-    precursor: Precursor, refinement: int = 1, *, band_layers: int | None = None
+    precursor: Precursor,
+    refinement: int = 1,
+    *,
+    band_layers: int | None = None,
+    mirrored: bool = False,
 ) -> SheetMesh:
     """Mesh the material of ``precursor``.
 
@@ -227,6 +238,13 @@ def mesh_precursor(
         >= 1. Each ribbon is ``2 * refinement`` elements wide; elements along a
         ribbon are ``ribbon_width / refinement`` long; the boundary band is
         ``2 * refinement`` elements across (``band_layers`` overrides it).
+    mirrored : bool
+        Lay a sheet symmetric about the X axis out as a mesh symmetric about it
+        too, triangles included (a vertex line on the axis, and the zipper's
+        diagonals mirrored below it). The default mesh's triangles are not mirror
+        images, and that alone can make a symmetric sheet sway to one side in the
+        3D model (docs/shell-model.md, "Sway"); the 3D model keeps the default
+        until the numbers measured with it are measured again.
 
     Returns
     -------
@@ -288,7 +306,7 @@ def mesh_precursor(
         for top, step in pieces[1:]:
             breaks.append((y, top, step))
             y = top
-        ys = _line_ys(breaks)
+        ys = _line_ys(breaks, mirrored)
         if isinstance(kind, tuple) and kind[2] == "inside":
             # a line inside a slot's width has no material along the slot itself
             for cut in at[kind[1]]:
@@ -322,10 +340,10 @@ def mesh_precursor(
             bounds = [-np.inf] + [v for s in cuts for v in (s.y_start, s.y_end)] + [np.inf]
             for a, b in zip(bounds[::2], bounds[1::2], strict=True):
                 keep_l, keep_r = (yl >= a) & (yl <= b), (yr >= a) & (yr <= b)
-                tris += _zip(left[keep_l], right[keep_r], verts, west)
+                tris += _zip(left[keep_l], right[keep_r], verts, west, mirrored)
         else:
             left, right = _bordering(left, right, sides[j][1], sides[j + 1][0], verts)
-            tris += _zip(left, right, verts, west)
+            tris += _zip(left, right, verts, west, mirrored)
     tri = np.asarray(tris, dtype=np.int64)
     v = verts[tri]
     cross = (v[:, 1, 0] - v[:, 0, 0]) * (v[:, 2, 1] - v[:, 0, 1]) - (v[:, 1, 1] - v[:, 0, 1]) * (
