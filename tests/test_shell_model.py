@@ -225,7 +225,11 @@ def test_a_swayed_sheet_gets_a_note_and_a_symmetric_one_does_not():
     swayed = SimpleNamespace(sway=8.03, sway_at=(-1.88, 2.97), grip="point")
     note = sway_note(swayed)
     assert note is not None
-    assert "swayed to one side" in note and "8.03 mm" in note and "x = -1.88 mm" in note
+    assert (
+        "swayed to one side" in note
+        and "8.03 mm" in note
+        and "x = -1.88 mm on the flat sheet" in note
+    )
     assert "--grip jaw" in note
     assert "--grip jaw" not in sway_note(SimpleNamespace(**{**vars(swayed), "grip": "jaw"}))
     assert sway_note(SimpleNamespace(**{**vars(swayed), "sway": SWAY})) is None

@@ -302,7 +302,7 @@ def sway_note(prediction) -> str | None:
     )
     return (
         f"the sheet swayed to one side: mirror-symmetric flat, it is up to {sway:.2f} mm "
-        f"from its mirror image in 3D (at x = {x:.3g} mm); {held}"
+        f"from its mirror image in 3D (at x = {x:.3g} mm on the flat sheet); {held}"
     )
 
 
