@@ -331,6 +331,37 @@ def test_a_design_passes_its_grip_to_the_3d_check(monkeypatch):
     assert seen == [("shell", "jaw", 2.5)]
 
 
+def test_a_design_whose_3d_check_sways_says_so(monkeypatch):
+    """The design's summary carries the sway note under its verification (the check
+    answered by the energy model, its prediction given a sway)."""
+    import dataclasses
+
+    from kirigami_cli.app.design_run import design_options, run_design
+    from kirigami_cli.design import verify as verify_module
+
+    plain = verify_module.verify
+
+    class Swayed:
+        sway, sway_at, grip = 6.0, (1.5, 2.0), "point"
+
+        def __init__(self, prediction):
+            self._prediction = prediction
+
+        def __getattr__(self, name):
+            return getattr(self._prediction, name)
+
+    def swaying(*args, model="energy", grip="point", grip_size=None, **kwargs):
+        check = plain(*args, **kwargs)
+        return dataclasses.replace(check, prediction=Swayed(check.prediction))
+
+    monkeypatch.setattr(verify_module, "verify", swaying)
+    summary = run_design(DESIGNS / "droplet.toml", design_options(verify_model="shell")).summary()
+    (line,) = [ln for ln in summary.splitlines() if "swayed" in ln]
+    assert line.startswith("    the sheet swayed to one side") and "6.00 mm" in line
+    monkeypatch.setattr(verify_module, "verify", plain)
+    assert "swayed" not in run_design(DESIGNS / "droplet.toml", design_options()).summary()
+
+
 @pytest.mark.parametrize(
     ("args", "message"),
     [
