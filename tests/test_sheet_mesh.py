@@ -150,3 +150,19 @@ def test_a_mirrored_mesh_has_mirror_image_triangles_and_the_default_does_not(kin
             xs = np.unique(np.round(v[:, 0], 9))
             assert np.array_equal(np.unique(np.round(v[np.abs(v[:, 1]) < 1e-12, 0], 9)), xs)
     assert faces[True] == 0 and faces[False] > 0
+
+
+@pytest.mark.parametrize("name", ["face", "gripper", "wave"])
+def test_a_mirrored_mesh_of_a_multi_unit_sheet_covers_the_same_material(name):
+    """Stacked units, corner lines and a wave's rows: the mirrored layout meshes the
+    same material as the default one, every triangle with its mirror image."""
+    from conftest import DESIGNS
+
+    from kirigami_cli.app.sources import load_source
+
+    p = load_source(DESIGNS / f"{name}.toml").precursor
+    plain, mirrored = mesh_precursor(p, 1), mesh_precursor(p, 1, mirrored=True)
+    assert mirrored.area == pytest.approx(plain.area, rel=1e-12)
+    own = {tuple(sorted(t)) for t in mirrored.triangles.tolist()}
+    assert all(tuple(sorted(t)) in own for t in mirrored.mirror[mirrored.triangles].tolist())
+    assert len(mirrored.centre_lines) == len(plain.centre_lines)
