@@ -243,8 +243,9 @@ def mesh_precursor(
         too, triangles included (a vertex line on the axis, and the zipper's
         diagonals mirrored below it). The default mesh's triangles are not mirror
         images, and that alone can make a symmetric sheet sway to one side in the
-        3D model (docs/shell-model.md, "Sway"); the 3D model keeps the default
-        until the numbers measured with it are measured again.
+        3D model (docs/shell-model.md, "Sway"). The 3D model keeps the default:
+        its numbers were measured with it, and on a mirrored mesh its
+        continuation must step off exactly symmetric saddles on its own.
 
     Returns
     -------
