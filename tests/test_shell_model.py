@@ -305,12 +305,12 @@ def test_the_3d_check_holds_the_sheet_as_asked():
     assert jaw["grip"] == "jaw" and jaw["grip_size_mm"] == 1.5
     sway = held["point"].prediction.sway
     assert sway is not None and point["sway_mm"] == sway
-    assert "sway_mm" not in verify(shape, small_circle(), 0.2, **PET).as_dict()
     # jaws keep the ends in the grip plane: the sheet takes another shape
     lift = {g: v.prediction.lift_min for g, v in held.items()}
     assert lift["jaw"] != pytest.approx(lift["point"], rel=1e-3)
     planar = verify(shape, small_circle(), 0.2, **PET).as_dict()
     assert "grip" not in planar  # the planar models' grips are fixed
+    assert "sway_mm" not in planar
 
 
 def test_a_design_passes_its_grip_to_the_3d_check(monkeypatch):
