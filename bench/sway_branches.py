@@ -8,8 +8,8 @@ eps_re:
 * the default mesh (the one the 3D model uses): the sway (mm; the largest
   distance of a vertex from the mirror image of its mirror vertex) and the
   surface distance to the target (% of length);
-* a mesh symmetric about the X axis, triangles included (``mesh_precursor(...,
-  mirrored=True)``): the same, and the first strain of the continuation at which
+* a mesh symmetric about the X axis, triangles included (``ShellModel(...,
+  mirrored_mesh=True)``): the same, and the first strain of the continuation at which
   the sheet sways by more than 1 micrometre, where on this mesh only an
   instability of the sheet can break its symmetry;
 * on that mesh, the symmetric state itself, followed from the last strain at
@@ -24,22 +24,19 @@ A few minutes per target; a Markdown table on stdout.
 from __future__ import annotations
 
 import argparse
-import functools
 import time
 from pathlib import Path
 
 import numpy as np
 import scipy.sparse.linalg as spla
 
-import kirigami_cli.mechanics.shell.model as shell_model
 from kirigami_cli.design.pipeline import Options, make_design
 from kirigami_cli.design.verify import TargetShape, compare
 from kirigami_cli.geometry.outline import upper_half
-from kirigami_cli.geometry.sheet_mesh import mesh_precursor
 from kirigami_cli.io.target_file import load_target
 from kirigami_cli.mechanics.shell import ShellModel, shell_prediction
 from kirigami_cli.mechanics.shell.model import ShellState
-from kirigami_cli.mechanics.shell.prediction import _sway
+from kirigami_cli.mechanics.shell.prediction import _sway, mirror_image
 
 #: Newton iterations per strain step on the symmetric branch, and its step.
 SYMMETRIC_ITERATIONS = 80
@@ -51,27 +48,21 @@ BROKEN = 1e-3
 
 def model(precursor, sheet, mirrored: bool) -> ShellModel:
     """The 3D model of ``precursor``, meshed as the 3D model does or mirrored."""
-    kwargs = {
-        "youngs_modulus": sheet.material.youngs_modulus,
-        "poisson": sheet.material.poisson,
-        "thickness": sheet.thickness,
-    }
-    if not mirrored:
-        return ShellModel(precursor, **kwargs)
-    original = shell_model.mesh_precursor
-    shell_model.mesh_precursor = functools.partial(mesh_precursor, mirrored=True)
-    try:
-        return ShellModel(precursor, **kwargs)
-    finally:
-        shell_model.mesh_precursor = original
+    return ShellModel(
+        precursor,
+        youngs_modulus=sheet.material.youngs_modulus,
+        poisson=sheet.material.poisson,
+        thickness=sheet.thickness,
+        mirrored_mesh=mirrored,
+    )
 
 
 def symmetrized(sm: ShellModel, u: np.ndarray) -> np.ndarray:
+    """``u`` with its positions averaged with their mirror image."""
     n = sm.mesh.vertices.shape[0]
     x = u[: 3 * n].reshape(n, 3)
-    image = x[sm.mesh.mirror] * np.array([1.0, -1.0, 1.0])
     out = u.copy()
-    out[: 3 * n] = (0.5 * (x + image)).ravel()
+    out[: 3 * n] = (0.5 * (x + mirror_image(x, sm.mesh.mirror))).ravel()
     return out
 
 

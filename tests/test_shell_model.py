@@ -217,6 +217,14 @@ def test_sway_is_the_distance_from_the_mirror_image(dome):
     assert _sway(x, None, rest) == (None, None)
 
 
+def test_on_a_mirrored_mesh_the_small_circle_does_not_sway():
+    """The default mesh's triangles are not mirror images and start a sway of their
+    own; on a mirrored mesh the small circle, stable when symmetric, keeps its
+    symmetry to rounding."""
+    model = ShellModel(small_circle(), mirrored_mesh=True, **PET)
+    assert shell_prediction(model, model.solve(0.3)).sway < 1e-9
+
+
 def test_a_swayed_sheet_gets_a_note_and_a_symmetric_one_does_not():
     from types import SimpleNamespace
 

@@ -77,11 +77,8 @@ class PredictionRun:
         out = list(self.source.warnings)
         if self.model == "shell":
             out += _rolled(self.predictions)
-            out += [
-                f"at eps = {p.strain:.4g} {note}"
-                for p in self.predictions[-1:]
-                if (note := sway_note(p))
-            ]
+            if note := sway_note(self.last):
+                out.append(f"at eps = {self.last.strain:.4g} {note}")
         if self.contacts:
             out.append(
                 describe_contacts(

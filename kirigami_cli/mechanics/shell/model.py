@@ -114,6 +114,9 @@ class ShellModel:
     press : bool
         Stretch with the ribbons pressed to their sides (``PRESS`` of their Euler
         load) and release the press at each strain asked for (see above).
+    mirrored_mesh : bool
+        Mesh a sheet symmetric about the X axis symmetric to the last triangle
+        (``mesh_precursor(..., mirrored=True)``; docs/shell-model.md, "Sway").
     """
 
     def __init__(
@@ -128,6 +131,7 @@ class ShellModel:
         grip_size: float | None = None,
         pop: np.ndarray | None = None,
         press: bool = False,
+        mirrored_mesh: bool = False,
     ):
         check_positive_number(youngs_modulus, "youngs_modulus")
         check_positive_number(thickness, "thickness")
@@ -136,7 +140,7 @@ class ShellModel:
             raise ValueError(f"grip must be one of {GRIPS} (got {grip!r})")
         self.precursor = precursor
         self.refinement = refinement
-        self.mesh: SheetMesh = mesh_precursor(precursor, refinement)
+        self.mesh: SheetMesh = mesh_precursor(precursor, refinement, mirrored=mirrored_mesh)
         self.energy = ShellEnergy(
             self.mesh.vertices, self.mesh.triangles, youngs_modulus, poisson, thickness
         )

@@ -470,13 +470,18 @@ def shell_prediction(model: ShellModel, state: ShellState) -> ShellPrediction:
     )
 
 
+def mirror_image(x: np.ndarray, mirror: np.ndarray) -> np.ndarray:
+    """The state ``x`` (n, 3) mirrored across the XZ plane, vertex by vertex
+    (``mirror``: each vertex's mirror vertex, :attr:`SheetMesh.mirror`)."""
+    return x[mirror] * np.array([1.0, -1.0, 1.0])
+
+
 def _sway(x: np.ndarray, mirror: np.ndarray | None, rest: np.ndarray):
     """How far the state ``x`` (n, 3) is from its own mirror image across the XZ
     plane (mm), and where (flat X, Y); ``(None, None)`` without a ``mirror`` map.
     Ties go to the lowest vertex index (the mesh's order is deterministic)."""
     if mirror is None:
         return None, None
-    image = x[mirror] * np.array([1.0, -1.0, 1.0])
-    gap = np.linalg.norm(x - image, axis=1)
+    gap = np.linalg.norm(x - mirror_image(x, mirror), axis=1)
     i = int(np.argmax(gap))
     return float(gap[i]), (float(rest[i, 0]), float(rest[i, 1]))
