@@ -243,3 +243,51 @@ def test_a_twisted_strip_has_the_plates_torsional_stiffness():
     verts, tris = verts[:, ::-1].copy(), tris[:, ::-1].copy()
     ratio = _twist_stiffness(verts, tris, length, width) / plate
     assert 1.0 < ratio < 1.12
+
+
+def _tilted_saddle(slope: float):
+    """A saddle in ``x0`` (curvature -1, a double well beyond it) whose gradient
+    along that mode is ``slope`` at the origin, stiff in the other unknowns."""
+    import scipy.sparse as sp
+
+    stiff = np.arange(2.0, 8.0)
+
+    def energy(u):
+        return float(-0.5 * u[0] ** 2 + 0.25 * u[0] ** 4 + slope * u[0] + 0.5 * stiff @ u[1:] ** 2)
+
+    def gradient(u):
+        return np.concatenate([[-u[0] + u[0] ** 3 + slope], stiff * u[1:]])
+
+    def hessian(u):
+        return sp.csr_matrix(np.diag(np.concatenate([[-1.0 + 3.0 * u[0] ** 2], stiff])))
+
+    return energy, gradient, hessian
+
+
+@pytest.mark.parametrize("slope", [0.2, -0.2])
+def test_a_negative_curvature_step_goes_down_the_slope(slope):
+    """Near a saddle but off it, the step along the unstable mode ends up going down
+    the slope: where the mode's own sign (largest entry positive) climbs at every
+    length tried (a positive slope here), the other sign is taken."""
+    from kirigami_cli.mechanics.shell.solver import _negative_curvature_step
+
+    energy, _, hessian = _tilted_saddle(slope)
+    u = np.zeros(7)
+    free = np.arange(7)
+    moved = _negative_curvature_step(energy, u, free, hessian(u), energy(u), step_size=0.1)
+    assert moved is not None
+    trial, e1 = moved
+    assert e1 < energy(u)
+    assert np.sign(trial[0]) == -np.sign(slope)
+
+
+def test_newton_leaves_an_exactly_symmetric_saddle_for_a_stable_state():
+    """On the saddle itself (no slope, no imperfection) the solver steps off along
+    the unstable mode, deterministically, and ends on one of the two wells."""
+    energy, gradient, hessian = _tilted_saddle(0.0)
+    ends = [
+        minimize(energy, gradient, hessian, np.zeros(7), np.arange(7), tol=1e-10).u
+        for _ in range(2)
+    ]
+    assert abs(ends[0][0]) == pytest.approx(1.0, abs=1e-8)
+    np.testing.assert_array_equal(ends[0], ends[1])

@@ -413,3 +413,28 @@ def test_mirror_image_peaks_are_reported_at_the_lowest_x_whatever_the_rounding()
     strains[0] = diag(0.021)
     peak = _peak(strains, strains, strains, zeros, centroid, np.ones(4, bool))
     assert (peak.x, peak.y) == (3.0, 1.0)
+
+
+def test_the_last_try_before_the_smallest_step_gets_the_snap_iterations(monkeypatch):
+    """A continuation whose steps have shrunk to near MIN_STEP, at a fold only
+    Newton's long run crosses, tries that run before giving up. The steps here
+    are faked: each converges within STEP_ITERATIONS only if shorter than 1.5e-4,
+    and any step given SNAP_ITERATIONS converges (as after a snap-through)."""
+    from kirigami_cli.mechanics.shell import model as shell_model
+    from kirigami_cli.mechanics.shell.model import ShellState
+
+    sheet = ShellModel(small_circle(), **PET)
+    tries = []
+
+    def step(state, strain, max_iter):
+        long_run = max_iter == shell_model.SNAP_ITERATIONS
+        tries.append(long_run)
+        if not long_run and strain - state.strain > 1.5e-4:
+            raise shell_model.ConvergenceError("did not converge")
+        iterations = 20 if strain - state.strain > 1e-4 else 2
+        return ShellState(strain, state.u, 0.0, iterations)
+
+    monkeypatch.setattr(sheet, "_step", step)
+    assert sheet.solve(0.002).strain == pytest.approx(0.002)
+    # some long runs were tried at steps a halving from MIN_STEP
+    assert any(tries)

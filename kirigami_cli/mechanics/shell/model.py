@@ -253,8 +253,9 @@ class ShellModel:
         while state.strain < strain:
             target = min(strain, state.strain + step)
             # twice failed from the same state: a fold (snap-through) lies ahead, and
-            # the next equilibrium is far away; give Newton the time to get there
-            snap = failures >= 2
+            # the next equilibrium is far away; give Newton the time to get there,
+            # and so on the last try before the step would fall below MIN_STEP
+            snap = failures >= 2 or step < 2.0 * MIN_STEP
             try:
                 state = self._step(state, target, SNAP_ITERATIONS if snap else STEP_ITERATIONS)
                 progress.report(f"3D model: eps = {state.strain:.4f} of {strain:.4f}")

@@ -293,9 +293,12 @@ def _line_search(energy, u, free, step, slope, e0):
 def _negative_curvature_step(energy, u, free, h, e0, step_size):
     """Move along the eigenvector of the most negative eigenvalue of ``h``.
 
-    The sign is fixed by the vector itself (its largest entry positive), so the
-    result is deterministic; the length halves from ``step_size`` until the
-    energy falls. Returns ``(u, energy)`` or None if no length lowers it.
+    The vector's own sign (its largest entry positive) is tried first, so the
+    result is deterministic, then the other: exactly on a symmetric saddle either
+    goes down, but near one and off it the energy's slope along the mode is first
+    order where its curvature is second, and one sign climbs at every length
+    tried. The length halves from ``step_size`` until the energy falls. Returns
+    ``(u, energy)`` or None if no length of either sign lowers it.
     """
     try:
         # a fixed start vector: ARPACK's default is random, and so would be the result
@@ -308,6 +311,16 @@ def _negative_curvature_step(energy, u, free, h, e0, step_size):
         return None
     v = vecs[:, k]
     v = v * np.sign(v[np.argmax(np.abs(v))]) / np.max(np.abs(v))
+    for direction in (v, -v):
+        moved = _descend_along(energy, u, free, direction, e0, step_size)
+        if moved is not None:
+            return moved
+    return None
+
+
+def _descend_along(energy, u, free, v, e0, step_size):
+    """``u + alpha v`` for the first ``alpha`` halving from ``step_size`` whose energy
+    is below ``e0``, then doubled while it keeps falling; None if none is."""
     alpha = step_size
     while alpha > 1e-6 * step_size:
         trial = u.copy()
