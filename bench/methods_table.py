@@ -1,7 +1,8 @@
 """The README's method comparison: eps_re, shape error and time per method and target.
 
 Run:  .venv/bin/python bench/methods_table.py [--verify-model shell [--grip jaw]]
-          [--methods affine,optimize] [--repeats N] [TARGET.toml ...]
+          [--methods affine,optimize] [--repeats N] [--end-ribbon-width W]
+          [TARGET.toml ...]
           (default: every method, the targets in designs/)
 
 Prints a Markdown table. Shape error: the prediction of the design's own
@@ -40,6 +41,9 @@ def main() -> None:
     parser.add_argument("--grip", default="point", choices=("point", "jaw", "clamp"))
     parser.add_argument("--methods", default="affine,local,optimize,auto")
     parser.add_argument("--repeats", type=int, default=None)
+    parser.add_argument(
+        "--end-ribbon-width", type=float, default=None, help="grade the ends ([sheet] key), mm"
+    )
     args = parser.parse_args()
     options = {"verify_model": args.verify_model, "grip": args.grip}
     paths = args.targets or sorted((ROOT / "designs").glob("*.toml"))
@@ -50,7 +54,7 @@ def main() -> None:
     )
     print("|---|---|---|---|---|---|---|---|")
     for path in paths:
-        target = load_document(path)
+        target = load_document(path, {"end_ribbon_width": args.end_ribbon_width})
         if isinstance(target, PrecursorSpec | StackSpec):
             continue  # sheets laid out as they are (the wave, the flower): no inverse method
         base = None

@@ -1,6 +1,7 @@
 """How far the 3D model's sheet sways to one side, held at points and by jaws.
 
-Run:  .venv/bin/python bench/sway_table.py [--method affine] TARGET.toml ...
+Run:  .venv/bin/python bench/sway_table.py [--method affine] [--end-ribbon-width W]
+          TARGET.toml ...
 
 Every bundled and bench target is symmetric about the X axis, and so is its flat
 sheet. For each target and each grip (``point``, the default, and ``jaw``) the
@@ -29,6 +30,9 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("targets", nargs="+", type=Path)
     parser.add_argument("--method", default="affine")
+    parser.add_argument(
+        "--end-ribbon-width", type=float, default=None, help="grade the ends ([sheet] key), mm"
+    )
     args = parser.parse_args()
     print("| target | grip | sway (mm, at x) | surface (%, at x) | outline (mm) | time (s) |")
     print("|---|---|---|---|---|---|")
@@ -37,7 +41,9 @@ def main() -> None:
             t0 = time.perf_counter()
             try:
                 run = design_file(
-                    path, DesignOptions(method=args.method, verify_model="shell", grip=grip)
+                    path,
+                    DesignOptions(method=args.method, verify_model="shell", grip=grip),
+                    sheet_overrides={"end_ribbon_width": args.end_ribbon_width},
                 )
             except KirigamiError as exc:
                 print(f"| {path.stem} | {grip} | refused: {str(exc)[:90]} | | | |")

@@ -128,6 +128,9 @@ _SHEET_KEYS = (
     "min_slit_length",
 )
 
+#: ``design``'s, with the one that applies to a single sheet only (not a gripper's units).
+_DESIGN_SHEET_KEYS = (*_SHEET_KEYS, "end_ribbon_width")
+
 
 @main.command(
     epilog="Example:\n\n\b\n  kirigami design designs/droplet.toml -o out "
@@ -150,6 +153,12 @@ _SHEET_KEYS = (
     type=float,
     help="Shorter slits are not cut (mm; default "
     f"{defaults.MIN_SLIT_LENGTH_WIDTHS:g} ribbon widths).",
+)
+@click.option(
+    "--end-ribbon-width",
+    type=float,
+    help="Grade the ends: beyond the constant pitch, narrower ribbons down to this "
+    "width (mm) wherever their slits are long enough, so the solid ends shorten.",
 )
 @click.option(
     "--slit-style",
@@ -251,7 +260,7 @@ def design(target, output_dir, formats, preview, no_verify, quiet, **options):
     from kirigami_cli.io.export import write_outputs
 
     chosen = _choose(formats, defaults.DESIGN_FORMATS) + (("png",) if preview else ())
-    sheet = {key: options.pop(key) for key in _SHEET_KEYS}
+    sheet = {key: options.pop(key) for key in _DESIGN_SHEET_KEYS}
     if options["grip_tabs"] is None:
         for name in ("grip_tab_width", "grip_hole"):
             if options[name] is not None:

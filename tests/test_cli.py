@@ -8,7 +8,7 @@ import sys
 
 import click
 import pytest
-from conftest import DESIGNS, DOME, run_cli
+from conftest import DESIGNS, DOME, ROOT, run_cli
 
 from kirigami_cli import defaults
 from kirigami_cli.cli import design, predict
@@ -117,6 +117,11 @@ def test_format_option_limits_outputs(cli, tmp_path):
             2,
             "kirigami: error: rounded_ends: rounded ends need slit_style='slot'",
         ),
+        (
+            ["design", "{target}", "--end-ribbon-width", "2"],
+            2,
+            "kirigami: error: sheet.end_ribbon_width: 2 mm is wider than the ribbons (1.5 mm)",
+        ),
         (["design", "{target}", "--boundary-width", "30"], 3, "leaves no room for ribbons"),
         (["design", "{target}", "--thickness", "6"], 3, "peak bending strain"),
     ],
@@ -129,6 +134,15 @@ def test_errors_are_one_line_with_distinct_exit_codes(cli, write_target, args, c
     assert len(lines) == 1 and message in lines[0], out.stderr
     assert "Traceback" not in out.stderr and out.stdout == ""
     assert not any(p.suffix in {".dxf", ".svg", ".json"} for p in target.parent.iterdir())
+
+
+def test_graded_ends_say_how_wide_the_ribbons_are(cli, tmp_path):
+    lemon = ROOT / "bench" / "targets" / "lemon.toml"
+    out = cli("design", lemon, "-o", tmp_path, "--end-ribbon-width", "0.75", "--format", "json")
+    assert out.code == 0, out.stderr
+    assert "35 ribbons 4.43-40.68 mm long and 0.75-1.50 mm wide" in out.stdout
+    uniform = cli("design", lemon, "-o", tmp_path, "--format", "json")
+    assert "31 ribbons" in uniform.stdout and "mm wide" not in uniform.stdout
 
 
 def test_failed_run_leaves_existing_outputs_untouched(cli, write_target):

@@ -362,6 +362,28 @@ def test_precursor_file_is_laid_out_without_a_target(write_target):
     assert min(short) >= 1.5 and sum(1 for v in short if v < 6.0) >= 4
 
 
+def test_graded_ends_reach_the_report_and_the_precursor_files_layout(write_target):
+    uniform = make_precursor_design(load_document(write_target(RHOMBUS, "u.toml")))
+    graded = make_precursor_design(
+        load_document(write_target(RHOMBUS + "end_ribbon_width = 0.6\n", "g.toml"))
+    )
+    widths = graded.report["ribbon_widths_mm"]
+    assert widths == [r.width for r in graded.precursor.ribbons]
+    assert min(widths) < 1.5 - 1e-9
+    np.testing.assert_allclose(uniform.report["ribbon_widths_mm"], 1.5, rtol=1e-12)
+    assert len(graded.precursor.ribbons) > len(uniform.precursor.ribbons)
+    assert max(graded.precursor.cap_lengths) < max(uniform.precursor.cap_lengths)
+
+
+def test_an_end_ribbon_wider_than_the_counted_ribbons_is_refused(write_target):
+    text = DESIGNS.joinpath("fig1", "square.toml").read_text()
+    text = text.replace("ribbon_width = 1.5", "ribbon_count = 12\nend_ribbon_width = 20")
+    with pytest.raises(
+        InputError, match=r"^sheet.end_ribbon_width: 20 mm is wider than the ribbons"
+    ):
+        make_precursor_design(load_document(write_target(text)))
+
+
 @pytest.mark.parametrize("count", [5, 12])
 def test_ribbon_count_lays_exactly_that_many_ribbons(write_target, count):
     text = DESIGNS.joinpath("fig1", "square.toml").read_text()

@@ -2,7 +2,7 @@
 
 import numpy as np
 import pytest
-from conftest import circle_outline
+from conftest import circle_outline, droplet_outline
 from hypothesis import given, settings
 from hypothesis import strategies as st
 from shapely.geometry import Point, Polygon
@@ -68,6 +68,56 @@ def test_impossible_layouts_are_refused():
         build_precursor(circle_outline(2.0), 3.0, 0.1, 0.2)
     with pytest.raises(InputError, match="slits"):
         build_precursor(circle_outline(700.0), 0.05, 0.05, 1.0)
+
+
+def _graded(outline, end_width, **kw):
+    return build_precursor(
+        outline, 1.5, 0.2, 1.0, min_slit_length=6.0, end_ribbon_width=end_width, **kw
+    )
+
+
+@pytest.mark.parametrize("outline", [circle_outline(20.0, 400), droplet_outline()])
+def test_graded_ends_add_narrower_ribbons_beyond_the_constant_pitch(outline):
+    uniform = _graded(outline, None)
+    graded = _graded(outline, 0.6)
+    x_u = [s.x for s in uniform.slits]
+    x_g = [s.x for s in graded.slits]
+    # the constant pitch's slits stay; slits are only added, beyond them
+    assert len(x_g) > len(x_u)
+    k = x_g.index(x_u[0])
+    np.testing.assert_array_equal(x_g[k : k + len(x_u)], x_u)
+    widths = np.array([r.width for r in graded.ribbons])
+    assert widths.min() >= 0.6 - 1e-9 and widths.max() == pytest.approx(1.5)
+    # never wider again towards an end
+    middle = int(np.argmax(widths >= 1.5 - 1e-9))
+    assert np.all(np.diff(widths[: middle + 1]) >= -1e-9)
+    assert np.all(np.diff(widths[middle:]) <= 1e-9)
+    # each added slit is min_slit_length scaled to its ribbon's share long
+    for slit, width in zip(graded.slits[:k], widths[:k], strict=True):
+        assert slit.length >= 6.0 / 1.5 * width - 1e-9
+    # the solid ends shorten
+    assert max(graded.cap_lengths) < max(uniform.cap_lengths)
+    assert sum(graded.cap_lengths) < sum(uniform.cap_lengths) - 1.0
+
+
+def test_graded_ends_of_a_symmetric_sheet_are_symmetric():
+    graded = _graded(circle_outline(20.0, 400), 0.6)
+    xs = np.array([s.x for s in graded.slits])
+    np.testing.assert_allclose(xs, -xs[::-1], atol=1e-9)
+    assert graded.cap_lengths[0] == pytest.approx(graded.cap_lengths[1], abs=1e-9)
+
+
+def test_an_end_ribbon_as_wide_as_the_others_is_the_constant_pitch():
+    for outline in (circle_outline(20.0, 400), droplet_outline()):
+        assert _graded(outline, 1.5).slits == _graded(outline, None).slits
+
+
+def test_graded_ends_keep_given_slits_and_refuse_a_wider_end():
+    outline = circle_outline(20.0, 400)
+    given_x = np.array([-3.0, 0.0, 3.0])
+    assert [s.x for s in _graded(outline, 0.6, slit_x=given_x).slits] == list(given_x)
+    with pytest.raises(ValueError, match="end_ribbon_width"):
+        _graded(outline, 2.0)
 
 
 @settings(max_examples=150, deadline=None)

@@ -214,6 +214,17 @@ BAD_CASES = [
         r"^sheet.ribbon_width: 50 mm is not smaller than the target",
     ),
     (
+        "end ribbon wider than the ribbons",
+        DOME.replace("ribbon_width = 1.5", "ribbon_width = 1.5\nend_ribbon_width = 2"),
+        r"^sheet.end_ribbon_width: 2 mm is wider than the ribbons \(1.5 mm\): the graded "
+        r"ends narrow towards the ends$",
+    ),
+    (
+        "end ribbon not positive",
+        DOME.replace("ribbon_width = 1.5", "ribbon_width = 1.5\nend_ribbon_width = 0"),
+        r"^sheet.end_ribbon_width: must be > 0, not 0$",
+    ),
+    (
         "table expected",
         "sheet = 3\n" + DOME.replace("[sheet]", "[other]"),
         r"^sheet: must be a table",
@@ -400,6 +411,21 @@ def test_a_bad_arrangement_is_refused(write_target, arrange, units, message):
         )
     )
     with pytest.raises(InputError, match=message):
+        load_document(path)
+
+
+def test_graded_ends_are_refused_on_units(write_target):
+    from kirigami_cli.io.documents import load_document
+
+    path = write_target(
+        UNITS.replace("UNITS", f"[{{ segments = {RECT} }}]").replace(
+            "[sheet]\n", "[sheet]\nend_ribbon_width = 0.75\n"
+        )
+    )
+    with pytest.raises(
+        InputError,
+        match=r"^sheet.end_ribbon_width: graded ends are laid on a single sheet, not on units$",
+    ):
         load_document(path)
 
 

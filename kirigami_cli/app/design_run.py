@@ -50,6 +50,7 @@ from kirigami_cli.limits import (
     MAX_TOLERANCE,
     MIN_BOUNDARY_SAMPLES,
 )
+from kirigami_cli.tolerances import GEOM_TOL
 from kirigami_cli.validation import check_choice, check_integer, check_number, check_optional
 
 
@@ -315,7 +316,7 @@ class DesignRun:
             f"  eta_x = {mp.eta_x:.4f}, eta_y = {mp.eta_y:.4f}, m = {mp.m:.4f}, "
             f"h/c = {mp.apex_to_chord:.4f} ({fit_text})",
             f"  sheet {width:.2f}{self._with_tabs()} x {height:.2f} mm, {counts} "
-            f"{min(lengths):.2f}-{max(lengths):.2f} mm long, {cut}",
+            f"{min(lengths):.2f}-{max(lengths):.2f} mm long{_graded(ribbons)}, {cut}",
         ]
         if d.bending is not None:
             lines.append(
@@ -447,3 +448,11 @@ def lay_out_design(design: Design, options: DesignOptions | None = None) -> Desi
         grips = grip_distances(design.precursor, design.mapping.eps_re, fab.grip_tabs)
     page, offset = layout.on_page(SVG_MARGIN)
     return DesignRun(design, page, opts, tuple(warnings), grips, offset)
+
+
+def _graded(ribbons) -> str:
+    """`` and 0.75-1.5 mm wide`` where the ribbons' widths differ (graded ends)."""
+    widths = [r.width for r in ribbons]
+    if max(widths) - min(widths) <= GEOM_TOL:
+        return ""
+    return f" and {min(widths):.2f}-{max(widths):.2f} mm wide"

@@ -11,7 +11,7 @@ from __future__ import annotations
 import numpy as np
 
 from kirigami_cli import __version__
-from kirigami_cli.design.pipeline import Design, min_slit_length, ribbon_width
+from kirigami_cli.design.pipeline import Design, end_ribbon_width, min_slit_length, ribbon_width
 from kirigami_cli.design.report import layout_report
 from kirigami_cli.design.target import PrecursorSpec
 from kirigami_cli.geometry.precursor import build_precursor
@@ -63,7 +63,9 @@ def make_precursor_design(spec: PrecursorSpec) -> Design:
                 # what predict needs to tell stacked units' slits apart in the cut file
                 units_report[-1]["outline_mm"] = unit.outline.tolist()
     else:
-        precursor = build_precursor(spec.outline, **layout)
+        precursor = build_precursor(
+            spec.outline, **layout, end_ribbon_width=end_ribbon_width(sheet, width)
+        )
     report = {
         "kirigami_cli_version": __version__,
         "name": spec.name,

@@ -113,6 +113,26 @@ def min_slit_length(sheet: Sheet, ribbon_width: float) -> float:
     return sheet.min_slit_length or MIN_SLIT_LENGTH_WIDTHS * ribbon_width
 
 
+def end_ribbon_width(sheet: Sheet, ribbon_width: float) -> float | None:
+    """The sheet's ``end_ribbon_width`` (mm; None: a constant pitch), checked
+    against the ``ribbon_width`` laid out (from ``ribbon_count`` where the file
+    gives a count).
+
+    Raises
+    ------
+    InputError
+        If it is wider than the ribbons.
+    """
+    end = sheet.end_ribbon_width
+    if end is not None and end > ribbon_width:
+        raise InputError(
+            f"{end:g} mm is wider than the ribbons ({ribbon_width:.4g} mm): the graded "
+            "ends narrow towards the ends",
+            field="sheet.end_ribbon_width",
+        )
+    return end
+
+
 def ribbon_width_for_count(
     outline: np.ndarray, count: int, cut_width: float, boundary_width: float
 ):
@@ -208,6 +228,7 @@ def _builder(target: Target, outline_for_width: np.ndarray):
     sheet = target.sheet
     width = ribbon_width(sheet, outline_for_width)
     min_len = min_slit_length(sheet, width)
+    end_width = end_ribbon_width(sheet, width)
 
     def build(outline: np.ndarray, slit_x: np.ndarray | None = None) -> Precursor:
         return build_precursor(
@@ -217,6 +238,7 @@ def _builder(target: Target, outline_for_width: np.ndarray):
             boundary_width=sheet.boundary_width,
             min_slit_length=min_len,
             slit_x=slit_x,
+            end_ribbon_width=end_width,
         )
 
     return build

@@ -76,6 +76,7 @@ def layout_report(precursor: Precursor, sheet) -> dict:
         "slit_count": len(precursor.slits),
         "ribbon_count": len(ribbons),
         "ribbon_lengths_mm": [r.length for r in ribbons],
+        "ribbon_widths_mm": [r.width for r in ribbons],
         "ribbon_x_mm": [r.x for r in ribbons],
         "total_cut_length_mm": precursor.total_cut_length,
     }

@@ -26,6 +26,9 @@ class Sheet:
     #: Slits shorter than this are not cut (mm); None: 4 ribbon widths, below which
     #: a ribbon is a plate, not a slender elastica.
     min_slit_length: float | None = None
+    #: Narrowest ribbon of the graded ends (mm); None: a constant pitch to the ends
+    #: (:func:`~kirigami_cli.geometry.precursor.build_precursor`).
+    end_ribbon_width: float | None = None
 
 
 @dataclass(frozen=True)

@@ -232,6 +232,38 @@ def slit_grid(inner: Polygon, ribbon_width: float, cut_width: float) -> np.ndarr
     return centre + (np.arange(n_slits) - 0.5 * (n_slits - 1)) * pitch
 
 
+#: Ribbon widths a graded end chooses from, evenly from the constant pitch's down
+#: to ``end_ribbon_width`` (:func:`build_precursor`).
+GRADE_STEPS = 11
+
+
+def _graded_end(
+    inner: Polygon, x_from: float, direction: float, share: float, *, widths, cut
+) -> list[tuple[float, tuple[float, float]]]:
+    """Slits beyond ``x_from`` towards the end ``direction`` (+1: high X), each
+    with its span: see ``end_ribbon_width`` in :func:`build_precursor`. ``share``:
+    the shortest slit in ribbon widths; ``widths``: (widest, narrowest) ribbon."""
+    x_lo, _, x_hi, _ = inner.bounds
+    candidates = np.linspace(widths[0], widths[1], GRADE_STEPS)
+    out: list[tuple[float, tuple[float, float]]] = []
+    x = x_from
+    while len(out) < MAX_SLITS:
+        xs = x + direction * (candidates + cut)
+        room = x_hi - xs if direction > 0 else xs - x_lo
+        step = None
+        for w, xc, left, span in zip(candidates, xs, room, vertical_spans(inner, xs), strict=True):
+            if span is not None and span[1] - span[0] >= share * w and left >= w + 0.5 * cut:
+                step = (float(xc), span, w)
+                break
+        if step is None:
+            return out
+        out.append(step[:2])
+        x = step[0]
+        # a ribbon never widens again towards the end
+        candidates = candidates[candidates <= step[2]]
+    return out
+
+
 def inner_region(outline: Polygon, boundary_width: float) -> Polygon:
     """Region of the sheet farther than ``boundary_width`` from the outline.
 
@@ -332,6 +364,7 @@ def build_precursor(
     boundary_width: float,
     min_slit_length: float | None = None,
     slit_x: np.ndarray | None = None,
+    end_ribbon_width: float | None = None,
 ) -> Precursor:
     """Lay straight parallel slits along Y into a closed outline.
 
@@ -353,6 +386,15 @@ def build_precursor(
         Put the slits at these X (mm) instead of laying them out; every one that
         crosses the inner region is kept, whatever its length. Refinement uses it
         so that reshaping the outline never adds or drops a ribbon.
+    end_ribbon_width : float, optional
+        Narrowest ribbon of a graded end (mm, ``0 < end_ribbon_width <=
+        ribbon_width``). Beyond the outermost slits of the constant pitch, more
+        slits are laid towards each end, each ribbon the widest of
+        :data:`GRADE_STEPS` widths from the last one's down to this one whose slit
+        is still ``min_slit_length`` scaled by that width's share of
+        ``ribbon_width`` long (4 of its own widths by default) and leaves one of
+        its widths of material before the inner region's end: the solid ends
+        shorten where the outline narrows. None (default): a constant pitch.
 
     Returns
     -------
@@ -377,11 +419,22 @@ def build_precursor(
     xs = slit_grid(inner, ribbon_width, cut_width)
     if slit_x is not None:
         xs, min_slit_length = np.asarray(slit_x, float), GEOM_TOL
-    slits: list[Slit] = []
+    kept: list[tuple[float, tuple[float, float]]] = []
     for x, span in zip(xs, vertical_spans(inner, xs), strict=True):
         if span is None or span[1] - span[0] < min_slit_length:
             continue
-        slits.append(Slit(len(slits), float(x), span[0], span[1]))
+        kept.append((float(x), span))
+    if end_ribbon_width is not None and slit_x is None and kept:
+        if not 0.0 < end_ribbon_width <= ribbon_width:
+            raise ValueError(
+                f"end_ribbon_width must be in (0, ribbon_width] (got {end_ribbon_width!r})"
+            )
+        share = min_slit_length / ribbon_width
+        grade = functools.partial(
+            _graded_end, inner, widths=(ribbon_width, end_ribbon_width), cut=cut_width
+        )
+        kept = grade(kept[0][0], -1.0, share)[::-1] + kept + grade(kept[-1][0], 1.0, share)
+    slits = [Slit(k, x, span[0], span[1]) for k, (x, span) in enumerate(kept)]
     if len(slits) < 2:
         raise DesignError(
             "fewer than two slits fit inside the outline; make the sheet larger or the "

@@ -62,6 +62,11 @@ def parse_precursor(data: dict, *, base: Path, default_name: str) -> PrecursorSp
             field="precursor.arrange",
         )
     if table.has("units"):
+        if sheet.end_ribbon_width is not None:
+            raise InputError(
+                "graded ends are laid on a single sheet, not on units",
+                field="sheet.end_ribbon_width",
+            )
         units = _units(table, base, samples, sheet.boundary_width, arrange)
         ring = joined_outline([u.outline for u in units])
         if ring is None:

@@ -142,6 +142,7 @@ _KNOWN_KEYS = frozenset(
         "cut_width",
         "boundary_width",
         "min_slit_length",
+        "end_ribbon_width",
         "youngs_modulus",
         "poisson",
         "allowable_strain",
@@ -326,9 +327,27 @@ def _sheet(t: _Table) -> Sheet:
     cut_width = t.number("cut_width", hi=MAX_SIZE)
     boundary_width = t.number("boundary_width", hi=MAX_SIZE)
     min_slit_length = t.number("min_slit_length", None, hi=MAX_SIZE)
+    end_ribbon_width = t.number("end_ribbon_width", None, hi=MAX_SIZE)
+    if (
+        end_ribbon_width is not None
+        and ribbon_width is not None
+        and end_ribbon_width > ribbon_width
+    ):
+        raise InputError(
+            f"{end_ribbon_width:g} mm is wider than the ribbons ({ribbon_width:g} mm): the "
+            "graded ends narrow towards the ends",
+            field=f"{t.path}.end_ribbon_width",
+        )
     t.finish()
     return Sheet(
-        material, thickness, ribbon_width, ribbon_count, cut_width, boundary_width, min_slit_length
+        material,
+        thickness,
+        ribbon_width,
+        ribbon_count,
+        cut_width,
+        boundary_width,
+        min_slit_length,
+        end_ribbon_width,
     )
 
 
