@@ -43,6 +43,10 @@ POLISH = 0
 #: not a slender elastica.
 MIN_SLIT_LENGTH_WIDTHS = 4.0
 
+#: Narrowest ribbon of the graded ends ``optimize`` tries where the target file
+#: sets no ``end_ribbon_width``, as a share of the ribbon width.
+GRADED_END_SHARE = 0.5
+
 # ------------------------------------------------------------- the laser job
 
 #: How slits are cut: single centre lines (the beam's kerf is the cut) or closed

@@ -14,7 +14,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from conftest import DESIGNS, DOME
+from conftest import DESIGNS, DOME, sheet_builder
 
 from kirigami_cli.cli import main
 from kirigami_cli.design import pipeline
@@ -32,7 +32,6 @@ from kirigami_cli.errors import (
     MethodRefused,
 )
 from kirigami_cli.geometry.outline import upper_half
-from kirigami_cli.geometry.precursor import build_precursor
 from kirigami_cli.io.target_file import load_target
 from kirigami_cli.mechanics import (
     elastica,
@@ -236,15 +235,7 @@ def vase_search():
         "boundary_samples": 32,
     }
 
-    def build(outline, slit_x=None):
-        return build_precursor(
-            outline,
-            ribbon_width=sheet.ribbon_width,
-            cut_width=sheet.cut_width,
-            boundary_width=sheet.boundary_width,
-            min_slit_length=4.0 * sheet.ribbon_width,
-            slit_x=slit_x,
-        )
+    build = sheet_builder(sheet)
 
     shape = TargetShape(mp.backbone, upper_half(mp.boundary), mp.m)
     return shape, mp, build, kwargs

@@ -8,7 +8,7 @@ against fresh predictions.
 
 import numpy as np
 import pytest
-from conftest import DESIGNS, bezier_target
+from conftest import DESIGNS, ROOT, bezier_target, sheet_builder
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
@@ -20,7 +20,6 @@ from kirigami_cli.design.refine import refine, refine_notes
 from kirigami_cli.design.verify import TargetShape, verify
 from kirigami_cli.errors import DesignError, KirigamiError
 from kirigami_cli.geometry.outline import upper_half
-from kirigami_cli.geometry.precursor import build_precursor
 from kirigami_cli.io.target_file import load_target, parse_target
 
 SAMPLES = 32
@@ -47,15 +46,7 @@ def setup():
     sheet = target.sheet
     kwargs = _sheet_kwargs(sheet)
 
-    def build(outline, slit_x=None):
-        return build_precursor(
-            outline,
-            ribbon_width=sheet.ribbon_width,
-            cut_width=sheet.cut_width,
-            boundary_width=sheet.boundary_width,
-            min_slit_length=4.0 * sheet.ribbon_width,
-            slit_x=slit_x,
-        )
+    build = sheet_builder(sheet)
 
     shape = TargetShape(mp.backbone, upper_half(mp.boundary), mp.m)
     return shape, mp, build, kwargs
@@ -636,3 +627,61 @@ def test_the_polish_note_shows_its_gain_however_small(run, polished, said):
     result, _, _ = run
     notes = refine_notes(dataclasses.replace(result, polished=polished), "energy")
     assert any(said in n for n in notes), notes
+
+
+@pytest.fixture(scope="module")
+def lemon():
+    """The bench's lemon, whose solid ends (5.3 mm) graded ends shorten, laid out
+    with ``build(outline, slit_x, graded)`` as the pipeline's builder, refined on
+    the default budget (the smaller ones find no outline the graded ends can
+    afford) with the energy model at 0.9 eps standing in for the correcting one;
+    its calls recorded."""
+    target = load_target(ROOT / "bench" / "targets" / "lemon.toml")
+    mp = affine_mapping(target)
+    sheet = target.sheet
+
+    build = sheet_builder(sheet)
+
+    shape = TargetShape(mp.backbone, upper_half(mp.boundary), mp.m)
+    kwargs = _sheet_kwargs(sheet)
+    seen = []
+
+    def correct_with(precursor, eps):
+        seen.append(precursor)
+        return verify(shape, precursor, 0.9 * eps, **kwargs)
+
+    energy_only = refine(shape, mp.outline, mp.eps_re, build, try_graded=True, **kwargs)
+    corrected = refine(
+        shape, mp.outline, mp.eps_re, build, try_graded=True, correct_with=correct_with, **kwargs
+    )
+    start = build(mp.outline)
+    error = verify(shape, start, mp.eps_re, **kwargs).error
+    return start, error, build, energy_only, corrected, seen
+
+
+def test_graded_ends_are_tried_only_when_asked(run):
+    assert run[0].graded is None
+
+
+def test_graded_ends_are_kept_only_closer_and_laid_by_the_rules(lemon):
+    start, start_error, build, result, _, _ = lemon
+    assert result.graded is not None
+    # closer than the search's result at a constant pitch, its outline no worse
+    # than the start's, and laid by the builder's graded rule on its own outline
+    assert result.graded[1] < result.graded[0] - 1.0
+    assert result.graded[1] == pytest.approx(result.verification.error.score)
+    assert result.verification.error.boundary_max <= start_error.boundary_max
+    assert len(result.precursor.slits) > len(start.slits)
+    assert result.precursor.slits == build(result.precursor.outline, graded=True).slits
+    assert any("graded the ends" in n for n in refine_notes(result, "energy"))
+
+
+def test_a_correction_keeps_the_graded_ends(lemon):
+    """The correcting model's trials are laid with the graded optimum's slits; the
+    one other sheet it may see is the affine start (checked last)."""
+    start, _, _, energy_only, corrected, seen = lemon
+    n_graded = len(energy_only.precursor.slits)
+    assert len(seen) >= 3  # the optimum, at least one corrected sheet, the start
+    assert seen[0].slits == energy_only.precursor.slits
+    assert all(len(p.slits) == n_graded for p in seen[:-1])
+    assert len(seen[-1].slits) in (n_graded, len(start.slits))

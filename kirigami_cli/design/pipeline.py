@@ -13,6 +13,7 @@ import numpy as np
 from kirigami_cli import progress
 from kirigami_cli.defaults import (
     BOUNDARY_SAMPLES,
+    GRADED_END_SHARE,
     GRIP,
     MAX_ERROR,
     METHOD,
@@ -229,8 +230,14 @@ def _builder(target: Target, outline_for_width: np.ndarray):
     width = ribbon_width(sheet, outline_for_width)
     min_len = min_slit_length(sheet, width)
     end_width = end_ribbon_width(sheet, width)
+    graded_width = GRADED_END_SHARE * width if end_width is None else end_width
 
-    def build(outline: np.ndarray, slit_x: np.ndarray | None = None) -> Precursor:
+    def build(
+        outline: np.ndarray, slit_x: np.ndarray | None = None, graded: bool = False
+    ) -> Precursor:
+        """The sheet's layout of ``outline`` (at ``slit_x`` where given); ``graded``:
+        with graded ends even where the file sets none (``GRADED_END_SHARE`` of the
+        ribbon width; optimize's freedom)."""
         return build_precursor(
             outline,
             ribbon_width=width,
@@ -238,7 +245,7 @@ def _builder(target: Target, outline_for_width: np.ndarray):
             boundary_width=sheet.boundary_width,
             min_slit_length=min_len,
             slit_x=slit_x,
-            end_ribbon_width=end_width,
+            end_ribbon_width=graded_width if graded else end_width,
         )
 
     return build
@@ -337,6 +344,7 @@ def _run_method(target: Target, method: str, opts: Options, solved: dict | None 
             admissible=admissible,
             nodes=opts.stations,
             polish=opts.polish,
+            try_graded=target.sheet.end_ribbon_width is None,
             **kwargs,
         )
         mapping = replace(

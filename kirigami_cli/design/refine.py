@@ -23,6 +23,11 @@ trade against each other. The slit positions are frozen during the search
 (relative to the grips), so no ribbon appears or vanishes between two
 evaluations: the residual stays continuous in the parameters.
 
+Last, where the target file leaves the ribbon widths to the method (no
+``end_ribbon_width``), the result's outline is laid once more with graded ends
+(narrower ribbons beyond the constant pitch, down to ``GRADED_END_SHARE`` of the
+width), which shortens the solid ends, and that sheet is kept if it is closer.
+
 The search is judged by the headline error, the surface distance
 (:attr:`~kirigami_cli.design.metrics.ShapeError.score`): its result is kept only
 if its surface distance is lower than the start's and its outline error not
@@ -125,6 +130,10 @@ class Refinement:
         Where the surface distance itself was searched after the least squares
         (``polish``): its value before and after (% of length, energy model) and
         the solves spent on it.
+    graded : (float, float) or None
+        Where the result has graded ends (``try_graded``): the surface distance
+        of the search's result at a constant pitch and with the graded ends (% of
+        length, energy model).
     """
 
     precursor: Precursor = field(repr=False)
@@ -136,6 +145,7 @@ class Refinement:
     start_accurate: float | None = None
     kept_start: bool = False
     polished: tuple[float, float, int] | None = None
+    graded: tuple[float, float] | None = None
 
 
 def _hats(x: np.ndarray, nodes: np.ndarray) -> np.ndarray:
@@ -159,6 +169,7 @@ def refine(
     correct_with=None,
     admissible=None,
     polish: int = 0,
+    try_graded: bool = False,
 ) -> Refinement:
     """Refine a precursor so its energy-model prediction meets the target.
 
@@ -194,6 +205,12 @@ def refine(
         best sheet found so far, its outline error held to the start's). Each
         costs a surface distance as well as a solve (about 5 least-squares
         trials' time); 0 (the default) skips it.
+    try_graded : bool
+        After the search, also lay its result's outline with graded ends
+        (``build(outline, graded=True)``: narrower ribbons beyond the constant
+        pitch) and keep that where it is closer still and its outline error no
+        higher than the start's (:func:`better`); a correction's trials then keep
+        its slits. One solve.
 
     Raises
     ------
@@ -228,6 +245,15 @@ def refine(
     first = predicted(start, strain)
     evaluations = [1]
 
+    def better(check: Verification, than: Verification = first, outline=None) -> bool:
+        """Lower surface distance than ``than`` (by more than rounding), outline error
+        no higher than ``than``'s (or than ``outline``, mm, where given)."""
+        limit = than.error.boundary_max if outline is None else outline
+        return (
+            check.error.score < than.error.score * (1.0 - IMPROVEMENT_RTOL)
+            and check.error.boundary_max <= limit
+        )
+
     def attempt(ring: np.ndarray, slit_x: np.ndarray, eps: float, begin=None):
         """``(precursor, eps, verification)`` of one trial, or None where the slits
         cannot be laid or the forward model does not converge (a poor trial);
@@ -256,6 +282,7 @@ def refine(
     # more than needed. Slide the grid along X for the lowest surface distance.
     grid = np.array([s.x for s in start.slits])
     slid, slid_check = start, first
+    graded = None
     for offset in np.linspace(-0.5, 0.5, GRID_OFFSETS) * start.pitch:
         if offset == 0.0:
             continue
@@ -269,6 +296,7 @@ def refine(
     z_target = np.interp(stations, target.backbone[:, 0], target.backbone[:, 1])
     y_target = np.interp(stations, target.upper[:, 0], target.upper[:, 1])
     cache: dict[bytes, tuple[Precursor, float, Verification] | None] = {}
+    centre = 0.5 * (x0 + x1)
 
     def key_of(p: np.ndarray) -> bytes:
         """Parameters to the rounding below which two are the same trial."""
@@ -280,13 +308,17 @@ def refine(
             return cache[key]
         eps = strain * float(np.exp(p[-1]))
         stretch = (1.0 + strain) / (1.0 + eps)
-        centre = 0.5 * (x0 + x1)
         xs = centre + (upper0[:, 0] - centre) * stretch
         ys = upper0[:, 1] * np.exp(basis @ p[:-1])
         ring = close_upper_half(np.column_stack([xs, ys]))
-        lo, hi = centre + (x0 - centre) * stretch, centre + (x1 - centre) * stretch
+        lo, hi = x_span(p)
         cache[key] = attempt(ring, lo + slit_frac * (hi - lo), eps, begin)
         return cache[key]
+
+    def x_span(p: np.ndarray) -> tuple[float, float]:
+        """The sheet's X-extent at parameters ``p`` (its X rescaled with the strain)."""
+        stretch = (1.0 + strain) / (1.0 + strain * float(np.exp(p[-1])))
+        return centre + (x0 - centre) * stretch, centre + (x1 - centre) * stretch
 
     def deviation(check: Verification) -> np.ndarray:
         """Front view (apex heights) then top view (outline half-width) from the
@@ -324,15 +356,6 @@ def refine(
             q[i] = p[i] + h if p[i] + h <= 1.0 else p[i] - h
             columns.append((residual(q, defect, begin) - r0) / (q[i] - p[i]))
         return np.column_stack(columns)
-
-    def better(check: Verification, than: Verification = first, outline=None) -> bool:
-        """Lower surface distance than ``than`` (by more than rounding), outline error
-        no higher than ``than``'s (or than ``outline``, mm, where given)."""
-        limit = than.error.boundary_max if outline is None else outline
-        return (
-            check.error.score < than.error.score * (1.0 - IMPROVEMENT_RTOL)
-            and check.error.boundary_max <= limit
-        )
 
     def search(
         start_p: np.ndarray, defect: np.ndarray | None = None, vary_strain: bool = True
@@ -412,9 +435,34 @@ def refine(
             check_final = predicted(final, eps)
             if better(check_final) and check_final.error.score <= check.error.score:
                 pre, check = final, check_final
+    if try_graded:
+        try:
+            laid = build(pre.outline, graded=True)
+            check_graded = None
+            if len(laid.slits) > len(pre.slits):
+                evaluations[0] += 1
+                check_graded = predicted(laid, eps)
+        except (DesignError, ConvergenceError):
+            check_graded = None
+        if (
+            check_graded is not None
+            and better(check_graded)
+            and check_graded.error.score < check.error.score
+        ):
+            graded = (check.error.score, check_graded.error.score)
+            pre, check = laid, check_graded
+            found = found or [((pre, eps, check), p_best)]
+            # the correction's trials keep these slits, relative to the grips
+            lo, hi = x_span(p_best)
+            slit_frac = (np.array([s.x for s in laid.slits]) - lo) / (hi - lo)
+            cache.clear()
+            cache[key_of(p_best)] = (pre, eps, check)
     history = (first.error.score, check.error.score) if found else (first.error.score,)
     if correct_with is None:
-        return Refinement(pre, eps, check, history, evaluations[0], polished=polished)
+        kept_graded = graded if len(pre.slits) > len(start.slits) else None
+        return Refinement(
+            pre, eps, check, history, evaluations[0], polished=polished, graded=kept_graded
+        )
 
     # Defect correction (output space mapping): the accurate model's deviation from
     # the target minus the energy model's, at the energy optimum, is what the energy
@@ -470,6 +518,7 @@ def refine(
             start_accurate=start_accurate,
             kept_start=kept_start,
             polished=polished,
+            graded=graded if len(sheet[0].slits) > len(start.slits) else None,
         )
 
     if kept[0] is start or pre is start:
@@ -511,6 +560,13 @@ def refine_notes(result, verify_model: str) -> list[str]:
             f"to the target than the affine start (surface distance "
             f"{searched[0]:.2f} % of length): kept it"
         ]
+    if result.graded is not None:
+        widths = [r.width for r in result.precursor.ribbons]
+        notes.append(
+            f"graded the ends (ribbons down to {min(widths):.2f} mm wide beyond the "
+            f"constant pitch): surface distance {result.graded[0]:.2f} -> "
+            f"{result.graded[1]:.2f} % of length"
+        )
     if result.polished is not None:
         before, after, solves = result.polished
         # enough digits to show the gain, however small
