@@ -16,7 +16,8 @@ from kirigami_cli.design import pipeline
 from kirigami_cli.design import refine as refine_module
 from kirigami_cli.design.inverse import affine_mapping
 from kirigami_cli.design.pipeline import Options, make_design
-from kirigami_cli.design.refine import refine, refine_notes
+from kirigami_cli.design.refine import refine
+from kirigami_cli.design.refine_notes import refine_notes
 from kirigami_cli.design.verify import TargetShape, verify
 from kirigami_cli.errors import DesignError, KirigamiError
 from kirigami_cli.geometry.outline import upper_half
@@ -351,7 +352,7 @@ def test_optimize_never_returns_a_sheet_farther_from_the_target_than_its_start(
 
 def test_the_report_notes_say_what_the_search_and_the_correction_did(corrected):
     result, _ = corrected
-    notes = refine_module.refine_notes(result, "kinematic")
+    notes = refine_notes(result, "kinematic")
     energy, accurate = result.history[:2], result.history[2:]
     assert notes[0].startswith(f"refined in {result.evaluations} energy-model solves: ") or (
         notes[0].startswith(f"searched {result.evaluations} energy-model solves")
@@ -401,7 +402,7 @@ def test_correction_rounds_go_on_from_the_kept_sheet_until_one_does_not_improve(
     outlines = [c[0].outline for c in calls]
     assert not np.array_equal(outlines[2], outlines[1])
     assert not np.array_equal(outlines[1], outlines[0])
-    notes = refine_module.refine_notes(result, "test")
+    notes = refine_notes(result, "test")
     assert notes[1] == (
         "corrected against the test model (defect correction, 2 rounds, 3 solves): "
         "surface distance " + " -> ".join(f"{h:.2f}" for h in accurate) + " % of length "
@@ -472,7 +473,7 @@ def test_the_start_is_kept_where_the_correcting_model_finds_it_better(setup, at_
     assert result.verification.error.score == (at_start[0] if kept_start else 9.0)
     if kept_start:
         assert result.strain == mp.eps_re
-    notes = refine_module.refine_notes(result, "stand-in")
+    notes = refine_notes(result, "stand-in")
     assert notes[1].endswith(
         "the best of them lost to the affine start (below)"
         if kept_start
@@ -644,19 +645,32 @@ def lemon():
 
     shape = TargetShape(mp.backbone, upper_half(mp.boundary), mp.m)
     kwargs = _sheet_kwargs(sheet)
-    seen = []
-
-    def correct_with(precursor, eps):
-        seen.append(precursor)
-        return verify(shape, precursor, 0.9 * eps, **kwargs)
-
-    energy_only = refine(shape, mp.outline, mp.eps_re, build, try_graded=True, **kwargs)
-    corrected = refine(
-        shape, mp.outline, mp.eps_re, build, try_graded=True, correct_with=correct_with, **kwargs
-    )
     start = build(mp.outline)
     error = verify(shape, start, mp.eps_re, **kwargs).error
-    return start, error, build, energy_only, corrected, seen
+    energy_only = refine(shape, mp.outline, mp.eps_re, build, try_graded=True, **kwargs)
+    runs = {}
+    for penalty in (0.0, 50.0):
+        seen = []
+
+        def correct_with(precursor, eps, penalty=penalty, seen=seen):
+            # a stand-in for the 3D model: the energy model at 0.9 eps, which with a
+            # penalty finds every graded sheet (more slits than the start) far off
+            seen.append(precursor)
+            real = verify(shape, precursor, 0.9 * eps, **kwargs)
+            extra = penalty if len(precursor.slits) > len(start.slits) else 0.0
+            return _Reported(real, real.error.score + extra, real.error.boundary_max)
+
+        result = refine(
+            shape,
+            mp.outline,
+            mp.eps_re,
+            build,
+            try_graded=True,
+            correct_with=correct_with,
+            **kwargs,
+        )
+        runs[penalty] = (result, seen)
+    return start, error, build, energy_only, runs
 
 
 def test_graded_ends_are_tried_only_when_asked(run):
@@ -664,8 +678,8 @@ def test_graded_ends_are_tried_only_when_asked(run):
 
 
 def test_graded_ends_are_kept_only_closer_and_laid_by_the_rules(lemon):
-    start, start_error, build, result, _, _ = lemon
-    assert result.graded is not None
+    start, start_error, build, result, _ = lemon
+    assert result.graded is not None and result.graded_accurate is None
     # closer than the search's result at a constant pitch, its outline no worse
     # than the start's, and laid by the builder's graded rule on its own outline
     assert result.graded[1] < result.graded[0] - 1.0
@@ -676,12 +690,25 @@ def test_graded_ends_are_kept_only_closer_and_laid_by_the_rules(lemon):
     assert any("graded the ends" in n for n in refine_notes(result, "energy"))
 
 
-def test_a_correction_keeps_the_graded_ends(lemon):
-    """The correcting model's trials are laid with the graded optimum's slits; the
-    one other sheet it may see is the affine start (checked last)."""
-    start, _, _, energy_only, corrected, seen = lemon
-    n_graded = len(energy_only.precursor.slits)
-    assert len(seen) >= 3  # the optimum, at least one corrected sheet, the start
-    assert seen[0].slits == energy_only.precursor.slits
-    assert all(len(p.slits) == n_graded for p in seen[:-1])
-    assert len(seen[-1].slits) in (n_graded, len(start.slits))
+def test_the_correcting_model_checks_both_layouts_and_the_rounds_keep_the_closer(lemon):
+    """The graded ends are the energy model's choice: the correcting model checks
+    them and the constant pitch, and the rounds go on with the closer one's slits;
+    the one other sheet it may see is the affine start (checked last)."""
+    start, _, _, energy_only, runs = lemon
+    n_graded, n_plain = len(energy_only.precursor.slits), len(start.slits)
+    for penalty, kept_slits, word in (
+        (0.0, n_graded, "graded ends"),
+        (50.0, n_plain, "constant pitch"),
+    ):
+        result, seen = runs[penalty]
+        assert seen[0].slits == energy_only.precursor.slits
+        assert len(seen[1].slits) == n_plain
+        assert len(seen) >= 3
+        assert all(len(p.slits) == kept_slits for p in seen[2:-1])
+        with_graded, plain, went_graded = result.graded_accurate
+        assert went_graded == (with_graded < plain) == (kept_slits == n_graded)
+        assert (result.graded is not None) == (kept_slits == n_graded and not result.kept_start)
+        note = [
+            n for n in refine_notes(result, "stand-in") if "constant pitch" in n and "went" in n
+        ]
+        assert len(note) == 1 and note[0].endswith(f"went on with the {word}")

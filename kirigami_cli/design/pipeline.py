@@ -310,7 +310,8 @@ def _run_method(target: Target, method: str, opts: Options, solved: dict | None 
     shape = TargetShape(mapping.backbone, upper_half(mapping.boundary), mapping.m)
     kwargs = _material_kwargs(target)
     if method == "optimize":
-        from kirigami_cli.design.refine import refine, refine_notes
+        from kirigami_cli.design.refine import refine
+        from kirigami_cli.design.refine_notes import refine_notes
 
         correct_with = admissible = None
         if opts.verify_model != "energy":

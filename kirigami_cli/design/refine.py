@@ -134,6 +134,11 @@ class Refinement:
         Where the result has graded ends (``try_graded``): the surface distance
         of the search's result at a constant pitch and with the graded ends (% of
         length, energy model).
+    graded_accurate : (float, float, bool) or None
+        Where the energy model chose graded ends and a correcting model checked
+        both layouts: its surface distance of the graded sheet and of the one at
+        a constant pitch (% of length), and whether the graded one went on to the
+        correction's rounds (the closer, or the one whose ribbons do not touch).
     """
 
     precursor: Precursor = field(repr=False)
@@ -146,6 +151,16 @@ class Refinement:
     kept_start: bool = False
     polished: tuple[float, float, int] | None = None
     graded: tuple[float, float] | None = None
+    graded_accurate: tuple[float, float, bool] | None = None
+
+
+def _checked(correct_with, precursor: Precursor, eps: float):
+    """``correct_with(precursor, eps)``, or None where that model cannot follow the
+    sheet."""
+    try:
+        return correct_with(precursor, eps)
+    except (ConvergenceError, DesignError):
+        return None
 
 
 def _hats(x: np.ndarray, nodes: np.ndarray) -> np.ndarray:
@@ -450,6 +465,7 @@ def refine(
             and check_graded.error.score < check.error.score
         ):
             graded = (check.error.score, check_graded.error.score)
+            constant = (pre, check, slit_frac)
             pre, check = laid, check_graded
             found = found or [((pre, eps, check), p_best)]
             # the correction's trials keep these slits, relative to the grips
@@ -474,7 +490,30 @@ def refine(
         return admissible is None or bool(admissible(precursor, check))
 
     progress.report("optimize: checking with the accurate model")
-    accurate = correct_with(pre, eps)
+    graded_accurate: tuple[float, float, bool] | None = None
+    if graded is None:
+        accurate = correct_with(pre, eps)
+    else:
+        # the graded ends are the energy model's choice: the accurate model may
+        # prefer the constant pitch (the dome's pointed ends, held at points)
+        plain_pre, plain_check, plain_frac = constant
+        accurate = _checked(correct_with, pre, eps)
+        plain = _checked(correct_with, plain_pre, eps)
+        if accurate is None and plain is None:
+            accurate = correct_with(pre, eps)  # raises as the check of a lone optimum
+        keep_plain = accurate is None
+        if accurate is not None and plain is not None:
+            if makeable(pre, accurate) != makeable(plain_pre, plain):
+                keep_plain = makeable(plain_pre, plain)
+            else:
+                keep_plain = plain.error.score < accurate.error.score
+            graded_accurate = (accurate.error.score, plain.error.score, not keep_plain)
+        if keep_plain:
+            pre, check, accurate, slit_frac = plain_pre, plain_check, plain, plain_frac
+            cache.clear()
+            cache[key_of(p_best)] = (pre, eps, check)
+            graded = None
+        history = (first.error.score, check.error.score)
     first_accurate = len(history)
     history = (*history, accurate.error.score)
     kept = (pre, eps, accurate)
@@ -519,6 +558,7 @@ def refine(
             kept_start=kept_start,
             polished=polished,
             graded=graded if len(sheet[0].slits) > len(start.slits) else None,
+            graded_accurate=graded_accurate,
         )
 
     if kept[0] is start or pre is start:
@@ -539,77 +579,3 @@ def refine(
     if keep_result:
         return result(kept, at_start.error.score)
     return result((start, strain, at_start), at_start.error.score, kept_start=True)
-
-
-def refine_notes(result, verify_model: str) -> list[str]:
-    """What the optimizer did, for the report: its solves and surface distances."""
-    history = result.history
-    if result.accurate_evaluations == 0:
-        searched = history[:2]
-    else:
-        searched = history[: len(history) - result.accurate_evaluations]
-    if len(searched) > 1:
-        notes = [
-            f"refined in {result.evaluations} energy-model solves: surface distance "
-            + " -> ".join(f"{h:.2f}" for h in searched)
-            + " % of length"
-        ]
-    else:
-        notes = [
-            f"searched {result.evaluations} energy-model solves and found no sheet closer "
-            f"to the target than the affine start (surface distance "
-            f"{searched[0]:.2f} % of length): kept it"
-        ]
-    if result.graded is not None:
-        widths = [r.width for r in result.precursor.ribbons]
-        notes.append(
-            f"graded the ends (ribbons down to {min(widths):.2f} mm wide beyond the "
-            f"constant pitch): surface distance {result.graded[0]:.2f} -> "
-            f"{result.graded[1]:.2f} % of length"
-        )
-    if result.polished is not None:
-        before, after, solves = result.polished
-        # enough digits to show the gain, however small
-        digits = 2 if f"{before:.2f}" != f"{after:.2f}" else 4
-        notes.append(
-            f"of those, {solves} searched the surface distance itself (polish): "
-            + (
-                f"{before:.{digits}f} -> {after:.{digits}f} % of length"
-                if after < before
-                else f"none closer than {before:.2f} % of length"
-            )
-        )
-    accurate = history[len(searched) :]
-    if len(accurate) > 1:
-        rounds = len(accurate) - 1
-        if result.kept_start:
-            which = "the best of them lost to the affine start (below)"
-        else:
-            score = result.verification.error.score
-            kept = [i for i, h in enumerate(accurate) if h == score][-1]
-            which = (
-                f"kept round {kept}'s sheet" if kept else "none better: kept the uncorrected sheet"
-            )
-        notes.append(
-            f"corrected against the {verify_model} model (defect correction, {rounds} "
-            f"round{'s' if rounds > 1 else ''}, {len(accurate)} solves): surface distance "
-            + " -> ".join(f"{h:.2f}" for h in accurate)
-            + f" % of length in that model; {which}"
-        )
-    elif len(accurate) == 1:
-        notes.append(
-            f"the {verify_model} model's correction could not be laid out: surface "
-            f"distance {accurate[0]:.2f} % of length in that model, uncorrected"
-        )
-    if result.start_accurate is not None:
-        notes.append(
-            f"the affine start in the {verify_model} model: "
-            f"{result.start_accurate:.2f} % of length: "
-            + (
-                "closer than the refined sheet, its outline error lower, or the refined "
-                "sheet's ribbons touch in that model: kept the start"
-                if result.kept_start
-                else "the refined sheet is closer, its outline error no higher: kept it"
-            )
-        )
-    return notes
