@@ -434,22 +434,19 @@ def refine(
     pre, eps, check, p_best = start, strain, first, p0
     if found:
         (pre, eps, check), p_best = min(found, key=lambda cp: cp[0][2].error.score)
-    polished = None
-    if polish:
-        spent = evaluations[0]
-        before = check.error.score
-        got = polish_search(p_best, slid_check if not found else check, polish)
-        if got is not None:
-            (pre, eps, check), p_best = got
-            found = found or [(got[0], got[1])]
-        polished = (before, check.error.score, evaluations[0] - spent)
-    if found:
-        # Lay the slits afresh at the final shape so the cut file follows the rules.
-        final = build(pre.outline)
+
+    def relaid(pre: Precursor, check: Verification, graded: bool):
+        """The sheet with its slits laid afresh at its outline, so the cut file
+        follows the rules, where that keeps their count and is no farther."""
+        final = build(pre.outline, graded=True) if graded else build(pre.outline)
         if len(final.slits) == len(pre.slits):
             check_final = predicted(final, eps)
             if better(check_final) and check_final.error.score <= check.error.score:
-                pre, check = final, check_final
+                return final, check_final
+        return pre, check
+
+    if found:
+        pre, check = relaid(pre, check, False)
     if try_graded:
         try:
             laid = build(pre.outline, graded=True)
@@ -473,6 +470,17 @@ def refine(
             slit_frac = (np.array([s.x for s in laid.slits]) - lo) / (hi - lo)
             cache.clear()
             cache[key_of(p_best)] = (pre, eps, check)
+    polished = None
+    if polish:
+        # after the graded try: the polish keeps its slits, and never ends farther
+        spent = evaluations[0]
+        before = check.error.score
+        got = polish_search(p_best, slid_check if not found else check, polish)
+        if got is not None:
+            (pre, eps, check), p_best = got
+            found = found or [(got[0], got[1])]
+            pre, check = relaid(pre, check, graded is not None)
+        polished = (before, check.error.score, evaluations[0] - spent)
     history = (first.error.score, check.error.score) if found else (first.error.score,)
     if correct_with is None:
         kept_graded = graded if len(pre.slits) > len(start.slits) else None
