@@ -438,3 +438,26 @@ def test_the_last_try_before_the_smallest_step_gets_the_snap_iterations(monkeypa
     assert sheet.solve(0.002).strain == pytest.approx(0.002)
     # some long runs were tried at steps a halving from MIN_STEP
     assert any(tries)
+
+
+def test_tiny_steps_that_only_long_runs_take_do_not_crawl_forever(monkeypatch):
+    """Where every step converges only in SNAP_ITERATIONS, each taking many of them
+    (so the steps keep shrinking), the continuation gives up with a clear error
+    instead of crawling towards a strain it never reaches."""
+    from kirigami_cli.errors import DesignError
+    from kirigami_cli.mechanics.shell import model as shell_model
+    from kirigami_cli.mechanics.shell.model import ShellState
+
+    sheet = ShellModel(small_circle(), **PET)
+    calls = []
+
+    def step(state, strain, max_iter):
+        calls.append(strain)
+        assert len(calls) < 10_000, "the continuation crawls"
+        if max_iter != shell_model.SNAP_ITERATIONS:
+            raise shell_model.ConvergenceError("did not converge")
+        return ShellState(strain, state.u, 0.0, 20)
+
+    monkeypatch.setattr(sheet, "_step", step)
+    with pytest.raises(DesignError, match=r"could not follow the sheet past eps = 0\.0"):
+        sheet.solve(0.05)

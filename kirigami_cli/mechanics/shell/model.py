@@ -250,12 +250,15 @@ class ShellModel:
         # the first steps cross every ribbon's buckling point: start short
         step = MAX_STEP if state.strain > 0 else FIRST_STEP
         failures = 0
+        rescued = False
         while state.strain < strain:
             target = min(strain, state.strain + step)
             # twice failed from the same state: a fold (snap-through) lies ahead, and
             # the next equilibrium is far away; give Newton the time to get there,
-            # and so on the last try before the step would fall below MIN_STEP
-            snap = failures >= 2 or step < 2.0 * MIN_STEP
+            # and so on the last try before the step would fall below MIN_STEP, but
+            # not on two such tries running (tiny steps could then crawl forever)
+            last_try = step < 2.0 * MIN_STEP and not rescued
+            snap = failures >= 2 or last_try
             try:
                 state = self._step(state, target, SNAP_ITERATIONS if snap else STEP_ITERATIONS)
                 progress.report(f"3D model: eps = {state.strain:.4f} of {strain:.4f}")
@@ -263,6 +266,7 @@ class ShellModel:
                 self.states = [replace(s, result=None) for s in self.states] + [state]
                 # a step that took many iterations was too long for the predictor
                 step = min(MAX_STEP, step * (1.5 if state.iterations <= 8 else 0.7))
+                rescued = last_try and failures < 2
                 failures = 0
             except ConvergenceError:
                 step *= 0.5
