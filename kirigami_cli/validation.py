@@ -125,3 +125,18 @@ def check_choice(value: Any, name: str, choices: Iterable[str]) -> str:
     if not isinstance(value, str) or value not in allowed:
         raise InputError(f"must be one of {', '.join(allowed)}, not {value!r}", field=name)
     return value
+
+
+def check_end_ribbon_width(
+    end_width: float | None, ribbon_width: float | None, field: str
+) -> float | None:
+    """``end_width`` (mm; None: a constant pitch), refused if wider than the
+    ``ribbon_width`` (mm; None: not known yet, from a ``ribbon_count``) the ends
+    narrow from."""
+    if end_width is not None and ribbon_width is not None and end_width > ribbon_width:
+        raise InputError(
+            f"{end_width:g} mm is wider than the ribbons ({ribbon_width:.4g} mm): the "
+            "graded ends narrow towards the ends",
+            field=field,
+        )
+    return end_width

@@ -165,6 +165,7 @@ def sheet_builder(sheet):
     """``build(outline, slit_x=None, graded=False)`` laying slits by a target's
     ``[sheet]`` rules as the pipeline's builder does (4 ribbon widths the shortest
     slit; ``graded``: graded ends down to half the ribbon width)."""
+    from kirigami_cli.defaults import GRADED_END_SHARE, MIN_SLIT_LENGTH_WIDTHS
     from kirigami_cli.geometry.precursor import build_precursor
 
     def build(outline, slit_x=None, graded=False):
@@ -173,9 +174,9 @@ def sheet_builder(sheet):
             ribbon_width=sheet.ribbon_width,
             cut_width=sheet.cut_width,
             boundary_width=sheet.boundary_width,
-            min_slit_length=4.0 * sheet.ribbon_width,
+            min_slit_length=MIN_SLIT_LENGTH_WIDTHS * sheet.ribbon_width,
             slit_x=slit_x,
-            end_ribbon_width=0.5 * sheet.ribbon_width if graded else None,
+            end_ribbon_width=GRADED_END_SHARE * sheet.ribbon_width if graded else None,
         )
 
     return build

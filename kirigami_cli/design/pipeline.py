@@ -41,6 +41,7 @@ from kirigami_cli.design.report import (
 from kirigami_cli.design.target import PrecursorSpec, Sheet, Target
 from kirigami_cli.errors import ConvergenceError, DesignError, InputError, MethodRefused
 from kirigami_cli.geometry.precursor import Precursor, build_precursor, inner_region
+from kirigami_cli.validation import check_end_ribbon_width
 
 if TYPE_CHECKING:
     from kirigami_cli.design.verify import Verification
@@ -124,14 +125,7 @@ def end_ribbon_width(sheet: Sheet, ribbon_width: float) -> float | None:
     InputError
         If it is wider than the ribbons.
     """
-    end = sheet.end_ribbon_width
-    if end is not None and end > ribbon_width:
-        raise InputError(
-            f"{end:g} mm is wider than the ribbons ({ribbon_width:.4g} mm): the graded "
-            "ends narrow towards the ends",
-            field="sheet.end_ribbon_width",
-        )
-    return end
+    return check_end_ribbon_width(sheet.end_ribbon_width, ribbon_width, "sheet.end_ribbon_width")
 
 
 def ribbon_width_for_count(

@@ -37,7 +37,7 @@ from kirigami_cli.tolerances import (
     JOIN_TOL,
     SPAN_OVERLAP,
 )
-from kirigami_cli.validation import check_number
+from kirigami_cli.validation import check_end_ribbon_width, check_number
 from kirigami_cli.validation import kind as _kind
 
 # --------------------------------------------------------------------- helpers
@@ -327,17 +327,9 @@ def _sheet(t: _Table) -> Sheet:
     cut_width = t.number("cut_width", hi=MAX_SIZE)
     boundary_width = t.number("boundary_width", hi=MAX_SIZE)
     min_slit_length = t.number("min_slit_length", None, hi=MAX_SIZE)
-    end_ribbon_width = t.number("end_ribbon_width", None, hi=MAX_SIZE)
-    if (
-        end_ribbon_width is not None
-        and ribbon_width is not None
-        and end_ribbon_width > ribbon_width
-    ):
-        raise InputError(
-            f"{end_ribbon_width:g} mm is wider than the ribbons ({ribbon_width:g} mm): the "
-            "graded ends narrow towards the ends",
-            field=f"{t.path}.end_ribbon_width",
-        )
+    end_ribbon_width = check_end_ribbon_width(
+        t.number("end_ribbon_width", None, hi=MAX_SIZE), ribbon_width, t._name("end_ribbon_width")
+    )
     t.finish()
     return Sheet(
         material,
