@@ -712,3 +712,32 @@ def test_the_correcting_model_checks_both_layouts_and_the_rounds_keep_the_closer
             n for n in refine_notes(result, "stand-in") if "constant pitch" in n and "went" in n
         ]
         assert len(note) == 1 and note[0].endswith(f"went on with the {word}")
+
+
+def test_a_graded_layout_a_hair_outside_the_outline_rule_is_polished_until_inside(setup):
+    """The droplet at 64 segments: its graded layout is closer, but its outline error
+    is a hair (3 um) above the start's; a short polish with the graded slits finds a
+    sheet as close whose outline error is not, and that is kept."""
+    shape, mp, build, kwargs = setup
+    kwargs = {**kwargs, "boundary_samples": 64}
+    start = build(mp.outline)
+    start_error = verify(shape, start, mp.eps_re, **kwargs).error
+    checks = []
+
+    def recording_verify(target, precursor, strain, **kw):
+        check = verify(target, precursor, strain, **kw)
+        checks.append((precursor, check))
+        return check
+
+    with pytest.MonkeyPatch.context() as mpatch:
+        mpatch.setattr(refine_module, "verify", recording_verify)
+        result = refine(shape, mp.outline, mp.eps_re, build, try_graded=True, **BUDGET, **kwargs)
+    graded_checks = [c for p, c in checks if len(p.slits) > len(start.slits)]
+    laid = graded_checks[0].error
+    assert laid.score < result.graded[0] and laid.boundary_max > start_error.boundary_max
+    assert len(graded_checks) > 2  # the graded layout, then the polish's trials
+    assert len(graded_checks) <= 2 + refine_module.GRADED_POLISH  # and the re-laid sheet
+    got = result.verification.error
+    assert len(result.precursor.slits) > len(start.slits)
+    assert got.boundary_max <= start_error.boundary_max
+    assert got.score == pytest.approx(result.graded[1]) and got.score < result.graded[0] - 0.5

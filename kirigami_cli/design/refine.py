@@ -27,6 +27,9 @@ Last, where the target file leaves the ribbon widths to the method (no
 ``end_ribbon_width``), the result's outline is laid once more with graded ends
 (narrower ribbons beyond the constant pitch, down to ``GRADED_END_SHARE`` of the
 width), which shortens the solid ends, and that sheet is kept if it is closer.
+Where it is closer but its outline error a hair above the start's (the narrower
+end ribbons move the ends' outline), a short polish (``GRADED_POLISH`` solves,
+below) with the graded slits looks for one as close whose outline error is not.
 
 The search is judged by the headline error, the surface distance
 (:attr:`~kirigami_cli.design.metrics.ShapeError.score`): its result is kept only
@@ -91,6 +94,11 @@ SEARCH_ITERATIONS = 10
 #: Size of the polish's first simplex in each parameter (a log factor: 5 % of
 #: the half-width about a station, or of the strain).
 POLISH_STEP = 0.05
+
+#: Solves of the polish that looks, with the graded slits, for a sheet whose outline
+#: error is not above the start's, where the graded layout is closer but its outline
+#: error is a hair above it (droplet: +0.002 mm, 7.34 -> 6.44 % with 16 solves).
+GRADED_POLISH = 16
 
 #: Relative step of the search's forward-difference Jacobian.
 JACOBIAN_STEP = 1e-3
@@ -225,7 +233,8 @@ def refine(
         (``build(outline, graded=True)``: narrower ribbons beyond the constant
         pitch) and keep that where it is closer still and its outline error no
         higher than the start's (:func:`better`); a correction's trials then keep
-        its slits. One solve.
+        its slits. One solve, and ``GRADED_POLISH`` more where the graded layout is
+        closer but its outline error above the start's.
 
     Raises
     ------
@@ -456,20 +465,36 @@ def refine(
                 check_graded = predicted(laid, eps)
         except (DesignError, ConvergenceError):
             check_graded = None
-        if (
-            check_graded is not None
-            and better(check_graded)
-            and check_graded.error.score < check.error.score
-        ):
-            graded = (check.error.score, check_graded.error.score)
+        if check_graded is not None and check_graded.error.score < check.error.score:
             constant = (pre, check, slit_frac)
-            pre, check = laid, check_graded
-            found = found or [((pre, eps, check), p_best)]
-            # the correction's trials keep these slits, relative to the grips
+            saved = dict(cache)
+            # the correction's trials (and a polish here) keep these slits,
+            # relative to the grips
             lo, hi = x_span(p_best)
             slit_frac = (np.array([s.x for s in laid.slits]) - lo) / (hi - lo)
             cache.clear()
-            cache[key_of(p_best)] = (pre, eps, check)
+            cache[key_of(p_best)] = (laid, eps, check_graded)
+            chosen: tuple[tuple[Precursor, float, Verification], np.ndarray] | None = (
+                (laid, eps, check_graded),
+                p_best,
+            )
+            if not better(check_graded):
+                # closer, but its outline error a hair above the start's (the
+                # narrower end ribbons move the ends' outline): a short polish
+                # with the graded slits looks for one that is not (the least
+                # squares, which fit stations and not the maxima, do not find it)
+                chosen = polish_search(p_best, check, GRADED_POLISH)
+            if chosen is not None:
+                before = check.error.score
+                (pre, eps, check), p_best = chosen
+                if chosen[0][0] is not laid:
+                    pre, check = relaid(pre, check, True)
+                graded = (before, check.error.score)
+                found = found or [chosen]
+            else:
+                slit_frac = constant[2]
+                cache.clear()
+                cache.update(saved)
     polished = None
     if polish:
         # after the graded try: the polish keeps its slits, and never ends farther
