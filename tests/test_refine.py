@@ -741,3 +741,42 @@ def test_a_graded_layout_a_hair_outside_the_outline_rule_is_polished_until_insid
     assert len(result.precursor.slits) > len(start.slits)
     assert got.boundary_max <= start_error.boundary_max
     assert got.score == pytest.approx(result.graded[1]) and got.score < result.graded[0] - 0.5
+
+
+def test_the_constant_pitch_is_checked_and_corrected_at_its_own_strain():
+    """The capsule: the polish of its graded layout changes the strain (0.2446 ->
+    0.2525). The correcting model checks the sheet at a constant pitch at that
+    sheet's own strain, and where it keeps it, the rounds go on from there."""
+    target = load_target(ROOT / "bench" / "targets" / "capsule.toml")
+    mp = affine_mapping(target)
+    build = sheet_builder(target.sheet)
+    shape = TargetShape(mp.backbone, upper_half(mp.boundary), mp.m)
+    kwargs = _sheet_kwargs(target.sheet)
+    n_plain = len(build(mp.outline).slits)
+    plain = refine(shape, mp.outline, mp.eps_re, build, **BUDGET, **kwargs)
+    graded = refine(shape, mp.outline, mp.eps_re, build, try_graded=True, **BUDGET, **kwargs)
+    assert graded.graded is not None and graded.strain != pytest.approx(plain.strain)
+    for penalty in (0.0, 50.0):
+        seen = []
+
+        def correct_with(precursor, eps, penalty=penalty, seen=seen):
+            seen.append((len(precursor.slits), eps))
+            real = verify(shape, precursor, 0.9 * eps, **kwargs)
+            extra = penalty if len(precursor.slits) > n_plain else 0.0
+            return _Reported(real, real.error.score + extra, real.error.boundary_max)
+
+        result = refine(
+            shape,
+            mp.outline,
+            mp.eps_re,
+            build,
+            try_graded=True,
+            correct_with=correct_with,
+            **BUDGET,
+            **kwargs,
+        )
+        assert seen[0] == (len(graded.precursor.slits), graded.strain)
+        assert seen[1] == (n_plain, plain.strain)
+        went_graded = result.graded_accurate[2]
+        assert went_graded == (penalty == 0.0)
+        assert result.strain == (graded.strain if went_graded else plain.strain)

@@ -466,8 +466,9 @@ def refine(
         except (DesignError, ConvergenceError):
             check_graded = None
         if check_graded is not None and check_graded.error.score < check.error.score:
-            constant = (pre, check, slit_frac)
-            saved = dict(cache)
+            # the constant pitch's sheet, strain, parameters and trials, for the
+            # accurate model's check below (a polish here may change the strain)
+            constant = (pre, eps, check, slit_frac, p_best, dict(cache))
             # the correction's trials (and a polish here) keep these slits,
             # relative to the grips
             lo, hi = x_span(p_best)
@@ -492,9 +493,9 @@ def refine(
                 graded = (before, check.error.score)
                 found = found or [chosen]
             else:
-                slit_frac = constant[2]
+                slit_frac = constant[3]
                 cache.clear()
-                cache.update(saved)
+                cache.update(constant[5])
     polished = None
     if polish:
         # after the graded try: the polish keeps its slits, and never ends farther
@@ -529,9 +530,9 @@ def refine(
     else:
         # the graded ends are the energy model's choice: the accurate model may
         # prefer the constant pitch (the dome's pointed ends, held at points)
-        plain_pre, plain_check, plain_frac = constant
+        plain_pre, plain_eps, plain_check, plain_frac, plain_p, plain_cache = constant
         accurate = _checked(correct_with, pre, eps)
-        plain = _checked(correct_with, plain_pre, eps)
+        plain = _checked(correct_with, plain_pre, plain_eps)
         if accurate is None and plain is None:
             accurate = correct_with(pre, eps)  # raises as the check of a lone optimum
         keep_plain = accurate is None
@@ -542,8 +543,10 @@ def refine(
                 keep_plain = plain.error.score < accurate.error.score
             graded_accurate = (accurate.error.score, plain.error.score, not keep_plain)
         if keep_plain:
-            pre, check, accurate, slit_frac = plain_pre, plain_check, plain, plain_frac
+            pre, eps, check, accurate = plain_pre, plain_eps, plain_check, plain
+            slit_frac, p_best = plain_frac, plain_p
             cache.clear()
+            cache.update(plain_cache)
             cache[key_of(p_best)] = (pre, eps, check)
             graded = None
         history = (first.error.score, check.error.score)
