@@ -630,6 +630,22 @@ def test_the_polish_note_shows_its_gain_however_small(run, polished, said):
     assert any(said in n for n in notes), notes
 
 
+def _penalised_stand_in(shape, kwargs, n_plain, penalty):
+    """A stand-in for the 3D model, ``correct_with(precursor, eps)``, and the list of
+    its calls' ``(precursor, eps)``: the energy model at 0.9 eps, which with a
+    ``penalty`` (% of length) finds every graded sheet (more than ``n_plain``
+    slits) far off."""
+    calls = []
+
+    def correct_with(precursor, eps):
+        calls.append((precursor, eps))
+        real = verify(shape, precursor, 0.9 * eps, **kwargs)
+        extra = penalty if len(precursor.slits) > n_plain else 0.0
+        return _Reported(real, real.error.score + extra, real.error.boundary_max)
+
+    return correct_with, calls
+
+
 @pytest.fixture(scope="module")
 def lemon():
     """The bench's lemon, whose solid ends (5.3 mm) graded ends shorten, laid out
@@ -650,16 +666,7 @@ def lemon():
     energy_only = refine(shape, mp.outline, mp.eps_re, build, try_graded=True, **kwargs)
     runs = {}
     for penalty in (0.0, 50.0):
-        seen = []
-
-        def correct_with(precursor, eps, penalty=penalty, seen=seen):
-            # a stand-in for the 3D model: the energy model at 0.9 eps, which with a
-            # penalty finds every graded sheet (more slits than the start) far off
-            seen.append(precursor)
-            real = verify(shape, precursor, 0.9 * eps, **kwargs)
-            extra = penalty if len(precursor.slits) > len(start.slits) else 0.0
-            return _Reported(real, real.error.score + extra, real.error.boundary_max)
-
+        correct_with, seen = _penalised_stand_in(shape, kwargs, len(start.slits), penalty)
         result = refine(
             shape,
             mp.outline,
@@ -669,7 +676,7 @@ def lemon():
             correct_with=correct_with,
             **kwargs,
         )
-        runs[penalty] = (result, seen)
+        runs[penalty] = (result, [precursor for precursor, _ in seen])
     return start, error, build, energy_only, runs
 
 
@@ -757,14 +764,7 @@ def test_the_constant_pitch_is_checked_and_corrected_at_its_own_strain():
     graded = refine(shape, mp.outline, mp.eps_re, build, try_graded=True, **BUDGET, **kwargs)
     assert graded.graded is not None and graded.strain != pytest.approx(plain.strain)
     for penalty in (0.0, 50.0):
-        seen = []
-
-        def correct_with(precursor, eps, penalty=penalty, seen=seen):
-            seen.append((len(precursor.slits), eps))
-            real = verify(shape, precursor, 0.9 * eps, **kwargs)
-            extra = penalty if len(precursor.slits) > n_plain else 0.0
-            return _Reported(real, real.error.score + extra, real.error.boundary_max)
-
+        correct_with, calls = _penalised_stand_in(shape, kwargs, n_plain, penalty)
         result = refine(
             shape,
             mp.outline,
@@ -775,6 +775,7 @@ def test_the_constant_pitch_is_checked_and_corrected_at_its_own_strain():
             **BUDGET,
             **kwargs,
         )
+        seen = [(len(precursor.slits), eps) for precursor, eps in calls]
         assert seen[0] == (len(graded.precursor.slits), graded.strain)
         assert seen[1] == (n_plain, plain.strain)
         went_graded = result.graded_accurate[2]
