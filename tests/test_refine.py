@@ -781,3 +781,45 @@ def test_the_constant_pitch_is_checked_and_corrected_at_its_own_strain():
         went_graded = result.graded_accurate[2]
         assert went_graded == (penalty == 0.0)
         assert result.strain == (graded.strain if went_graded else plain.strain)
+
+
+def test_graded_sheets_that_lose_to_the_start_give_way_to_the_constant_pitch(setup):
+    """The droplet at 64 segments, where the energy model grades the ends and the
+    constant pitch's sheet is not the start. The correcting stand-in puts every
+    graded sheet closest (10 %) but with a higher outline error (5 mm) than the
+    start (10.5 %, 4 mm), and the constant pitch between them (10.2 %, 4 mm): the
+    graded sheets lose to the start, and the constant pitch, checked beside them
+    already, beats it and is returned, with no further solve."""
+    shape, mp, build, kwargs = setup
+    kwargs = {**kwargs, "boundary_samples": 64}
+    start = build(mp.outline)
+    calls = []
+
+    def stand_in(precursor, eps):
+        calls.append(precursor)
+        real = verify(shape, precursor, 0.9 * eps, **kwargs)
+        if len(precursor.slits) > len(start.slits):
+            return _Reported(real, 10.0, 5.0)
+        if precursor.slits == start.slits:
+            return _Reported(real, 10.5, 4.0)
+        return _Reported(real, 10.2, 4.0)
+
+    result = refine(
+        shape,
+        mp.outline,
+        mp.eps_re,
+        build,
+        try_graded=True,
+        correct_with=stand_in,
+        **BUDGET,
+        **kwargs,
+    )
+    assert result.graded_accurate[2]  # went on with the graded ends
+    assert calls[-1].slits == start.slits  # the start, checked last
+    assert result.fell_back and not result.kept_start
+    assert result.precursor is calls[1] and result.verification.error.score == 10.2
+    assert result.graded is None and result.start_accurate == 10.5
+    notes = refine_notes(result, "stand-in")
+    assert any(
+        n.endswith("the sheet at a constant pitch (10.20 %) beats it: kept that") for n in notes
+    )

@@ -53,8 +53,9 @@ the uncorrected optimum's); from a kept sheet the next round corrects again with
 the defect measured there, up to ``CORRECTION_ROUNDS``, stopping at the first
 round that does not improve. Last, where the energy search moved away from the
 start, the accurate model checks the start as well and the start is returned
-unless the result beats it there (lower surface distance, outline error no higher): so
-optimize is never worse than its start in the model that verifies it. A sheet whose
+unless the result beats it there (lower surface distance, outline error no higher), or,
+where the rounds went on with graded ends, the sheet at a constant pitch checked beside
+them does: so optimize is never worse than its start in the model that verifies it. A sheet whose
 ribbons touch in the accurate model (which would refuse the design) is never kept
 over one whose ribbons do not (``admissible``).
 Each search costs energy-model solves (a few ms); each round one solve of the
@@ -134,6 +135,10 @@ class Refinement:
     kept_start : bool
         The start came out better in the correcting model than the result, and
         was returned instead.
+    fell_back : bool
+        The graded sheet the correcting model went on with lost to the start
+        there, and the sheet at a constant pitch it had checked beside it, which
+        beats the start, was returned instead (no more solves).
     polished : (float, float, int) or None
         Where the surface distance itself was searched after the least squares
         (``polish``): its value before and after (% of length, energy model) and
@@ -157,6 +162,7 @@ class Refinement:
     accurate_evaluations: int = 0
     start_accurate: float | None = None
     kept_start: bool = False
+    fell_back: bool = False
     polished: tuple[float, float, int] | None = None
     graded: tuple[float, float] | None = None
     graded_accurate: tuple[float, float, bool] | None = None
@@ -525,6 +531,9 @@ def refine(
 
     progress.report("optimize: checking with the accurate model")
     graded_accurate: tuple[float, float, bool] | None = None
+    # the sheet at a constant pitch, checked beside the graded one the rounds go
+    # on with: where those lose to the start, it may still beat it
+    fallback: tuple[Precursor, float, Verification] | None = None
     if graded is None:
         accurate = correct_with(pre, eps)
     else:
@@ -549,6 +558,8 @@ def refine(
             cache.update(plain_cache)
             cache[key_of(p_best)] = (pre, eps, check)
             graded = None
+        elif plain is not None:
+            fallback = (plain_pre, plain_eps, plain)
         history = (first.error.score, check.error.score)
     first_accurate = len(history)
     history = (*history, accurate.error.score)
@@ -582,6 +593,7 @@ def refine(
         sheet: tuple[Precursor, float, Verification],
         start_accurate: float | None = None,
         kept_start: bool = False,
+        fell_back: bool = False,
     ) -> Refinement:
         return Refinement(
             sheet[0],
@@ -592,6 +604,7 @@ def refine(
             accurate_evaluations=rounds,
             start_accurate=start_accurate,
             kept_start=kept_start,
+            fell_back=fell_back,
             polished=polished,
             graded=graded if len(sheet[0].slits) > len(start.slits) else None,
             graded_accurate=graded_accurate,
@@ -608,10 +621,18 @@ def refine(
         at_start = correct_with(start, strain)
     except ConvergenceError:
         return result(kept)
-    if kept_makeable != makeable(start, at_start):
-        keep_result = kept_makeable  # the one the accurate model would not refuse
-    else:
-        keep_result = better(kept[2], at_start)
-    if keep_result:
+
+    def beats_start(is_makeable: bool, check: Verification) -> bool:
+        if is_makeable != makeable(start, at_start):
+            return is_makeable  # the one the accurate model would not refuse
+        return better(check, at_start)
+
+    if beats_start(kept_makeable, kept[2]):
         return result(kept, at_start.error.score)
+    if (
+        fallback is not None
+        and fallback[0] is not start
+        and beats_start(makeable(fallback[0], fallback[2]), fallback[2])
+    ):
+        return result(fallback, at_start.error.score, fell_back=True)
     return result((start, strain, at_start), at_start.error.score, kept_start=True)

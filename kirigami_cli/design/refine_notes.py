@@ -55,7 +55,7 @@ def refine_notes(result, verify_model: str) -> list[str]:
     accurate = history[len(searched) :]
     if len(accurate) > 1:
         rounds = len(accurate) - 1
-        if result.kept_start:
+        if result.kept_start or result.fell_back:
             which = "the best of them lost to the affine start (below)"
         else:
             score = result.verification.error.score
@@ -82,6 +82,12 @@ def refine_notes(result, verify_model: str) -> list[str]:
                 "closer than the refined sheet, its outline error lower, or the refined "
                 "sheet's ribbons touch in that model: kept the start"
                 if result.kept_start
+                else (
+                    "closer than the graded sheets, its outline error lower, or their "
+                    "ribbons touch in that model; the sheet at a constant pitch "
+                    f"({result.verification.error.score:.2f} %) beats it: kept that"
+                )
+                if result.fell_back
                 else "the refined sheet is closer, its outline error no higher: kept it"
             )
         )
