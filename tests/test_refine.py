@@ -630,6 +630,21 @@ def test_the_polish_note_shows_its_gain_however_small(run, polished, said):
     assert any(said in n for n in notes), notes
 
 
+def _graded_refine(shape, mp, build, correct_with, kwargs, **budget):
+    """``refine`` of the affine sheet ``mp`` with graded ends tried, corrected by
+    ``correct_with``."""
+    return refine(
+        shape,
+        mp.outline,
+        mp.eps_re,
+        build,
+        try_graded=True,
+        correct_with=correct_with,
+        **budget,
+        **kwargs,
+    )
+
+
 def _penalised_stand_in(shape, kwargs, n_plain, penalty):
     """A stand-in for the 3D model, ``correct_with(precursor, eps)``, and the list of
     its calls' ``(precursor, eps)``: the energy model at 0.9 eps, which with a
@@ -667,15 +682,7 @@ def lemon():
     runs = {}
     for penalty in (0.0, 50.0):
         correct_with, seen = _penalised_stand_in(shape, kwargs, len(start.slits), penalty)
-        result = refine(
-            shape,
-            mp.outline,
-            mp.eps_re,
-            build,
-            try_graded=True,
-            correct_with=correct_with,
-            **kwargs,
-        )
+        result = _graded_refine(shape, mp, build, correct_with, kwargs)
         runs[penalty] = (result, [precursor for precursor, _ in seen])
     return start, error, build, energy_only, runs
 
@@ -765,16 +772,7 @@ def test_the_constant_pitch_is_checked_and_corrected_at_its_own_strain():
     assert graded.graded is not None and graded.strain != pytest.approx(plain.strain)
     for penalty in (0.0, 50.0):
         correct_with, calls = _penalised_stand_in(shape, kwargs, n_plain, penalty)
-        result = refine(
-            shape,
-            mp.outline,
-            mp.eps_re,
-            build,
-            try_graded=True,
-            correct_with=correct_with,
-            **BUDGET,
-            **kwargs,
-        )
+        result = _graded_refine(shape, mp, build, correct_with, kwargs, **BUDGET)
         seen = [(len(precursor.slits), eps) for precursor, eps in calls]
         assert seen[0] == (len(graded.precursor.slits), graded.strain)
         assert seen[1] == (n_plain, plain.strain)
@@ -804,16 +802,7 @@ def test_graded_sheets_that_lose_to_the_start_give_way_to_the_constant_pitch(set
             return _Reported(real, 10.5, 4.0)
         return _Reported(real, 10.2, 4.0)
 
-    result = refine(
-        shape,
-        mp.outline,
-        mp.eps_re,
-        build,
-        try_graded=True,
-        correct_with=stand_in,
-        **BUDGET,
-        **kwargs,
-    )
+    result = _graded_refine(shape, mp, build, stand_in, kwargs, **BUDGET)
     assert result.graded_accurate[2]  # went on with the graded ends
     assert calls[-1].slits == start.slits  # the start, checked last
     assert result.fell_back and not result.kept_start
