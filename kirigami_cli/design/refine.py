@@ -65,12 +65,13 @@ start's another.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from typing import NamedTuple
 
 import numpy as np
 
 from kirigami_cli import progress
 from kirigami_cli.defaults import BOUNDARY_SAMPLES, OPTIMIZE_STATIONS
+from kirigami_cli.design.refinement import Refinement
 from kirigami_cli.design.verify import TargetShape, Verification, verify
 from kirigami_cli.errors import ConvergenceError, DesignError
 from kirigami_cli.geometry.outline import close_upper_half, upper_half
@@ -108,64 +109,17 @@ JACOBIAN_STEP = 1e-3
 GRID_OFFSETS = 9
 
 
-@dataclass(frozen=True)
-class Refinement:
-    """Result of :func:`refine`.
+class _Layout(NamedTuple):
+    """A sheet at one slit layout, kept while another is tried: its precursor,
+    strain, energy-model verification, slit positions relative to the grips,
+    search parameters and cached trials."""
 
-    Attributes
-    ----------
-    precursor : Precursor
-        The best precursor found.
-    strain : float
-        Its eps_re.
-    verification : Verification
-        Its prediction at eps_re against the target.
-    history : tuple of float
-        Surface distance (% of length): the start, then the result, in the
-        energy model; with a correction, then the accurate model's at the energy
-        optimum and at each round's corrected sheet.
-    evaluations : int
-        Energy-model solves spent.
-    accurate_evaluations : int
-        Solves of the correcting model in the rounds (0 without a correction).
-    start_accurate : float or None
-        The correcting model's surface distance of the start (% of length), where
-        it was checked on its own: with a correction, whenever the energy search
-        moved away from the start and a sheet other than the start came out.
-    kept_start : bool
-        The start came out better in the correcting model than the result, and
-        was returned instead.
-    fell_back : bool
-        The graded sheet the correcting model went on with lost to the start
-        there, and the sheet at a constant pitch it had checked beside it, which
-        beats the start, was returned instead (no more solves).
-    polished : (float, float, int) or None
-        Where the surface distance itself was searched after the least squares
-        (``polish``): its value before and after (% of length, energy model) and
-        the solves spent on it.
-    graded : (float, float) or None
-        Where the result has graded ends (``try_graded``): the surface distance
-        of the search's result at a constant pitch and with the graded ends (% of
-        length, energy model).
-    graded_accurate : (float, float, bool) or None
-        Where the energy model chose graded ends and a correcting model checked
-        both layouts: its surface distance of the graded sheet and of the one at
-        a constant pitch (% of length), and whether the graded one went on to the
-        correction's rounds (the closer, or the one whose ribbons do not touch).
-    """
-
-    precursor: Precursor = field(repr=False)
+    precursor: Precursor
     strain: float
-    verification: Verification
-    history: tuple[float, ...]
-    evaluations: int
-    accurate_evaluations: int = 0
-    start_accurate: float | None = None
-    kept_start: bool = False
-    fell_back: bool = False
-    polished: tuple[float, float, int] | None = None
-    graded: tuple[float, float] | None = None
-    graded_accurate: tuple[float, float, bool] | None = None
+    check: Verification
+    slit_frac: np.ndarray
+    p: np.ndarray
+    cache: dict
 
 
 def _checked(correct_with, precursor: Precursor, eps: float):
@@ -474,7 +428,7 @@ def refine(
         if check_graded is not None and check_graded.error.score < check.error.score:
             # the constant pitch's sheet, strain, parameters and trials, for the
             # accurate model's check below (a polish here may change the strain)
-            constant = (pre, eps, check, slit_frac, p_best, dict(cache))
+            constant = _Layout(pre, eps, check, slit_frac, p_best, dict(cache))
             # the correction's trials (and a polish here) keep these slits,
             # relative to the grips
             lo, hi = x_span(p_best)
@@ -499,9 +453,9 @@ def refine(
                 graded = (before, check.error.score)
                 found = found or [chosen]
             else:
-                slit_frac = constant[3]
+                slit_frac = constant.slit_frac
                 cache.clear()
-                cache.update(constant[5])
+                cache.update(constant.cache)
     polished = None
     if polish:
         # after the graded try: the polish keeps its slits, and never ends farther
@@ -539,7 +493,7 @@ def refine(
     else:
         # the graded ends are the energy model's choice: the accurate model may
         # prefer the constant pitch (the dome's pointed ends, held at points)
-        plain_pre, plain_eps, plain_check, plain_frac, plain_p, plain_cache = constant
+        plain_pre, plain_eps = constant.precursor, constant.strain
         accurate = _checked(correct_with, pre, eps)
         plain = _checked(correct_with, plain_pre, plain_eps)
         if accurate is None and plain is None:
@@ -552,10 +506,10 @@ def refine(
                 keep_plain = plain.error.score < accurate.error.score
             graded_accurate = (accurate.error.score, plain.error.score, not keep_plain)
         if keep_plain:
-            pre, eps, check, accurate = plain_pre, plain_eps, plain_check, plain
-            slit_frac, p_best = plain_frac, plain_p
+            pre, eps, check, accurate = plain_pre, plain_eps, constant.check, plain
+            slit_frac, p_best = constant.slit_frac, constant.p
             cache.clear()
-            cache.update(plain_cache)
+            cache.update(constant.cache)
             cache[key_of(p_best)] = (pre, eps, check)
             graded = None
         elif plain is not None:

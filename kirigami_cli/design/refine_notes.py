@@ -1,6 +1,6 @@
 """What ``optimize`` did, in words for a design's report.
 
-Reads a :class:`~kirigami_cli.design.refine.Refinement`: its solves, the surface
+Reads a :class:`~kirigami_cli.design.refinement.Refinement`: its solves, the surface
 distances of its stages, the graded ends, the polish and the correction rounds.
 """
 
