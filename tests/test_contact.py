@@ -168,10 +168,9 @@ def test_closest_points_between_segments_beat_a_dense_sampling(seed, parallel):
     c1, c2 = closest_between_segments(p1[None], q1[None], p2[None], q2[None])
     t = np.linspace(0.0, 1.0, 2001)[:, None]
     a, b = p1 + t * (q1 - p1), p2 + t * (q2 - p2)
-    brute = min(
-        np.min(np.linalg.norm(a[:, None] - b[None, k : k + 200], axis=2))
-        for k in range(0, 2001, 200)
-    )
+    # coordinate by coordinate: no (2001, 2001, 3) array of differences
+    squared = sum((a[:, None, k] - b[None, :, k]) ** 2 for k in range(3))
+    brute = float(np.sqrt(squared.min()))
     assert np.linalg.norm(c1[0] - c2[0]) <= brute + 1e-12
     for c, p, q in ((c1[0], p1, q1), (c2[0], p2, q2)):
         s = np.dot(c - p, q - p) / np.dot(q - p, q - p)

@@ -265,8 +265,12 @@ def test_target_surface_closes_where_the_width_ends_and_skips_farther_zero_width
 def test_target_surface_reaches_a_round_ends_tip():
     """A half-disc outline (a round end each side): the sampled surface converges to
     the surface of many more stations, tip included (interior stations alone
-    left a 1/61 of the length open at each end, the steepest part of the end)."""
-    from kirigami_cli.geometry.point_search import directed_hausdorff
+    left a 1/61 of the length open at each end, the steepest part of the end).
+    The two samples lie a fraction of their spacing apart, where an early-break
+    Hausdorff search scans nearly every pair (17 s): a k-d tree finds each point's
+    nearest in a few steps there."""
+    from scipy.spatial import cKDTree
+
     from kirigami_cli.geometry.sampling import sample_triangles
 
     r = 12.0
@@ -276,7 +280,7 @@ def test_target_surface_reaches_a_round_ends_tip():
     ours = sample_triangles(*target_surface_mesh(upper, upper, M_ROUND), 0.25)
     dense = sample_triangles(*target_surface_mesh(upper, upper, M_ROUND, stations=600), 0.25)
     assert ours[:, 0].min() == -r and ours[:, 0].max() == r
-    gap = max(directed_hausdorff(ours, dense)[0], directed_hausdorff(dense, ours)[0])
+    gap = max(cKDTree(dense).query(ours)[0].max(), cKDTree(ours).query(dense)[0].max())
     assert gap < 0.3
 
 
