@@ -5,8 +5,11 @@ measured against the 3D model at the reference refinement (its finest setting
 here) as the largest difference of the ribbons' apex heights above the grip
 plane (the front profile, the backbone every design is judged by) and of the
 outline's half-width, both in % of the sheet's grip-to-grip length. Time is the
-wall time of one prediction from flat. The chart puts time against error on log
-axes; the table (CSV) is what ``--model auto`` reads its known errors from.
+wall time of one prediction from flat; for the planar models, whose milliseconds
+are the scale of a first call's one-off costs (the sheet's ribbons, laid once and
+cached), the median of :data:`PLANAR_REPEATS` after one untimed call. The chart
+puts time against error on log axes; the table (CSV) is where ``--model auto``'s
+known errors (``KNOWN_ERROR`` in kirigami_cli/defaults.py) are read off.
 
 Usage::
 
@@ -20,6 +23,7 @@ from __future__ import annotations
 
 import argparse
 import csv
+import statistics
 import sys
 import time
 from pathlib import Path
@@ -32,6 +36,9 @@ from kirigami_cli.mechanics.shell import ShellModel, shell_prediction
 
 ROOT = Path(__file__).resolve().parent.parent
 FIG1 = {"circle": 0.30, "square": 0.65, "biconcave": 1.47}
+
+#: Timed predictions of a planar model (after one untimed), of which the median.
+PLANAR_REPEATS = 5
 
 
 def sheet(name: str):
@@ -49,16 +56,22 @@ def sheet(name: str):
 
 def run(precursor, strain, material, model: str, refinement: int = 1):
     """(front profile (r, 2), outline half-width, seconds) of one prediction."""
-    start = time.perf_counter()
     if model == "shell":
+        start = time.perf_counter()
         m = ShellModel(precursor, refinement=refinement, **material)
         pred = shell_prediction(m, m.solve(strain))
+        seconds = time.perf_counter() - start
         half = float(np.max(pred.outline[:, 1]) - np.min(pred.outline[:, 1])) / 2
     else:
         pred = predict(precursor, strain, model=model, **material)
+        times = []
+        for _ in range(PLANAR_REPEATS):
+            start = time.perf_counter()
+            predict(precursor, strain, model=model, **material)
+            times.append(time.perf_counter() - start)
+        seconds = statistics.median(times)
         outline = pred.outer_outline()
         half = float(np.ptp(outline[:, 1])) / 2
-    seconds = time.perf_counter() - start
     front = pred.front_profile()
     front[:, 0] -= 0.5 * (front[0, 0] + front[-1, 0])
     return front, half, seconds
