@@ -253,6 +253,21 @@ def test_sheet_falling_apart_in_two(rect):
         check_layout(rect, broken, kerf=0.9)
 
 
+def test_a_kerf_wider_than_the_slits_is_named_as_the_cause(rect):
+    """1.5 mm ribbons between 0.2 mm cuts: a 1.4 mm beam leaves 0.3 mm between
+    neighbouring slits. The message names the place and then the beam; a kerf
+    within the designed cut width passes."""
+    layout = layout_from_precursor(rect, kerf=1.4)
+    with pytest.raises(
+        DesignError,
+        match=r"^slit 0 at x = .* comes 0\.30 mm from slit 1 \(minimum ligament 0\.5 mm\) "
+        r"\(the 1\.4 mm kerf is wider than the 0\.2 mm slits the sheet was designed with: "
+        r"the beam cuts each slit 1\.4 mm wide\)$",
+    ):
+        check_layout(rect, layout, kerf=1.4)
+    assert check_layout(rect, layout_from_precursor(rect, kerf=0.2), kerf=0.2) == []
+
+
 def test_grip_hole_too_close_to_the_tab_end(rect):
     layout = layout_from_precursor(rect, grip_tabs=GripTabs(3.5, 10.0, 3.0))
     with pytest.raises(

@@ -512,8 +512,18 @@ def check_layout(
     _check_path(outline, "the outline")
     sheet = _sheet(outline, kerf)
     cuts = _inner_cuts(layout, float(precursor.cut_width), kerf)
-    _check_inside(cuts, sheet, float(precursor.boundary_width), min_ligament)
-    _check_pairs(cuts, min_ligament)
+    try:
+        _check_inside(cuts, sheet, float(precursor.boundary_width), min_ligament)
+        _check_pairs(cuts, min_ligament)
+    except DesignError as exc:
+        if kerf > precursor.cut_width and any(c.axis is not None for c in cuts):
+            # the message names a place; the cause is the beam, wider than the design's cuts
+            raise DesignError(
+                f"{exc.message} (the {kerf:g} mm kerf is wider than the {precursor.cut_width:g} "
+                f"mm slits the sheet was designed with: the beam cuts each slit {kerf:g} mm wide)",
+                exc.field,
+            ) from exc
+        raise
     _check_one_piece(sheet, cuts)
     _check_reference(layout, sheet, min_ligament)
     warnings = _tab_warnings(precursor, sheet)
