@@ -70,6 +70,21 @@ def test_impossible_layouts_are_refused():
         build_precursor(circle_outline(700.0), 0.05, 0.05, 1.0)
 
 
+def test_slits_too_short_for_their_ribbons_are_named_as_the_cause():
+    """A 40 x 10 mm rectangle with 5 mm ribbons: every slit the pitch lays is 8 mm
+    long, under the 20 mm asked for; the message says so, not that the sheet is
+    too small."""
+    rect = np.array([(0.0, 0.0), (40.0, 0.0), (40.0, 10.0), (0.0, 10.0)])
+    with pytest.raises(
+        DesignError,
+        match=r"^fewer than two slits fit inside the outline: 6 of the 6 the pitch lays "
+        r"across it are shorter than the shortest slit allowed \(20 mm\); make the "
+        r"ribbons narrower \(more of them\) or the shortest slit shorter \(min_slit_length\)$",
+    ):
+        build_precursor(rect, 5.0, 0.2, 1.0, min_slit_length=20.0)
+    assert len(build_precursor(rect, 5.0, 0.2, 1.0, min_slit_length=8.0).slits) == 6
+
+
 def _graded(outline, end_width, **kw):
     return build_precursor(
         outline, 1.5, 0.2, 1.0, min_slit_length=6.0, end_ribbon_width=end_width, **kw

@@ -420,8 +420,12 @@ def build_precursor(
     if slit_x is not None:
         xs, min_slit_length = np.asarray(slit_x, float), GEOM_TOL
     kept: list[tuple[float, tuple[float, float]]] = []
+    too_short = 0
     for x, span in zip(xs, vertical_spans(inner, xs), strict=True):
-        if span is None or span[1] - span[0] < min_slit_length:
+        if span is None:
+            continue
+        if span[1] - span[0] < min_slit_length:
+            too_short += 1
             continue
         kept.append((float(x), span))
     if end_ribbon_width is not None and slit_x is None and kept:
@@ -436,6 +440,14 @@ def build_precursor(
         kept = grade(kept[0][0], -1.0, share)[::-1] + kept + grade(kept[-1][0], 1.0, share)
     slits = [Slit(k, x, span[0], span[1]) for k, (x, span) in enumerate(kept)]
     if len(slits) < 2:
+        if too_short:
+            # wide ribbons: their slits must be long too (4 widths by default)
+            raise DesignError(
+                f"fewer than two slits fit inside the outline: {too_short} of the "
+                f"{too_short + len(slits)} the pitch lays across it are shorter than the "
+                f"shortest slit allowed ({min_slit_length:.3g} mm); make the ribbons "
+                "narrower (more of them) or the shortest slit shorter (min_slit_length)"
+            )
         raise DesignError(
             "fewer than two slits fit inside the outline; make the sheet larger or the "
             "ribbons narrower"
