@@ -189,7 +189,11 @@ def test_reach_hint_only_speaks_of_end_edges(vase, circle):
 def test_a_single_ribbon_is_refused(circle):
     one = dataclasses.replace(circle, slits=circle.slits[:2])
     assert len(one.ribbons) == 1
-    with pytest.raises(DesignError, match="at least two ribbons"):
+    with pytest.raises(
+        DesignError,
+        match=r"^the forward model needs at least two ribbons, and this sheet has 1: make the "
+        r"ribbons narrower \(more of them\), or allow shorter slits \(min_slit_length\)$",
+    ):
         boundary.reference(one, 32)
 
 

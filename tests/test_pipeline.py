@@ -417,7 +417,8 @@ def test_a_design_far_outside_the_mappings_validity_is_warned(write_target):
     )
     lines = outside_validity(SimpleNamespace(eps_re=3.08), few)
     assert lines[0].startswith("eps_re = 3.08 (308 % stretch) is beyond the 1.5 ")
-    assert lines[1].startswith(f"only {len(few.ribbons)} ribbons: too few to approximate")
+    assert len(few.ribbons) == 1
+    assert lines[1].startswith("only 1 ribbon: too few to approximate")
 
 
 def test_the_readmes_short_example_designs_cleanly(write_target):

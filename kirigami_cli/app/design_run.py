@@ -279,7 +279,7 @@ class DesignRun:
         pre = d.precursor
         width, height = pre.size
         ribbons = pre.ribbons
-        counts = f"{len(pre.slits)} slits, {len(ribbons)} ribbons"
+        counts = f"{len(pre.slits)} slits, {len(ribbons)} ribbon{'' if len(ribbons) == 1 else 's'}"
         cut = f"cut length {pre.total_cut_length:.1f} mm"
         mp = d.mapping
         if mp is None:

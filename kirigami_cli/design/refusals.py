@@ -134,7 +134,7 @@ def outside_validity(mapping, precursor) -> list[str]:
     ribbons = len(precursor.ribbons)
     if ribbons < MIN_RIBBONS:
         out.append(
-            f"only {ribbons} ribbons: too few to approximate a surface (at least "
-            f"{MIN_RIBBONS}); use narrower ribbons (--ribbon-width) or a larger target"
+            f"only {ribbons} ribbon{'' if ribbons == 1 else 's'}: too few to approximate a surface "
+            f"(at least {MIN_RIBBONS}); use narrower ribbons (--ribbon-width) or a larger target"
         )
     return out

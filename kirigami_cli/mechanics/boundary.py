@@ -393,7 +393,10 @@ def reference(precursor: Precursor, samples: int, end_edge_ribbons: bool = False
     """
     ribbons = precursor.ribbons
     if len(ribbons) < 2:
-        raise DesignError("the forward model needs at least two ribbons")
+        raise DesignError(
+            f"the forward model needs at least two ribbons, and this sheet has {len(ribbons)}: "
+            "make the ribbons narrower (more of them), or allow shorter slits (min_slit_length)"
+        )
     outline = np.asarray(precursor.outline, dtype=float)
     x0, _, x1, _ = precursor.bounds
     x_span = x1 - x0
