@@ -282,18 +282,20 @@ def design(target, output_dir, formats, preview, no_verify, quiet, **options):
     "  kirigami design my-targets/designs/droplet.toml -o out\n",
 )
 @click.argument("directory", type=click.Path(file_okay=False, path_type=Path))
+@click.option("--force", is_flag=True, help="Replace example files edited since they were copied.")
 @click.option("-q", "--quiet", is_flag=True, help="Print nothing on success.")
-def examples(directory, quiet):
+def examples(directory, force, quiet):
     """Copy the bundled example targets into DIRECTORY.
 
     DIRECTORY/designs/ gets the droplet and vase targets and the multi-unit wave,
     DIRECTORY/designs/fig1/ the paper's Fig. 1 sheets, DIRECTORY/docs/ the target
-    format; files already there are replaced.
+    format. A file already there that differs from its example (one you edited)
+    stops the copy before anything is written, unless --force.
     """
-    from kirigami_cli.app.examples import example_files
+    from kirigami_cli.app.examples import files_to_write
     from kirigami_cli.io.export import write_outputs
 
-    files = {directory / name: data for name, data in example_files().items()}
+    files = files_to_write(directory, force)
     write_outputs(files)
     if not quiet:
         click.echo(f"wrote {len(files)} files into {printable(str(directory))}")

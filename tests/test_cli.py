@@ -3,6 +3,7 @@ the installed command as a user runs it (start-up, a whole design, byte-identica
 files across processes)."""
 
 import json
+import os
 import subprocess
 import sys
 
@@ -297,6 +298,27 @@ def test_examples_copies_the_bundled_targets_which_then_design(cli, tmp_path):
         assert (tmp_path / "ex" / rel).read_bytes() == (root / rel).read_bytes()
     done = cli("design", tmp_path / "ex" / "designs" / "vase.toml", "-o", tmp_path / "o", "-q")
     assert done.code == 0 and (tmp_path / "o" / "vase.dxf").exists()
+
+
+def test_examples_never_replace_an_edited_copy_unless_forced(cli, tmp_path):
+    """Copied again over an untouched copy: fine. Over one the user edited: refused
+    with one line, nothing written (the other files' mtimes stay); --force replaces."""
+    assert cli("examples", tmp_path / "ex", "-q").code == 0
+    assert cli("examples", tmp_path / "ex", "-q").code == 0
+    edited = tmp_path / "ex" / "designs" / "vase.toml"
+    edited.write_bytes(edited.read_bytes() + b"# my change\n")
+    other = tmp_path / "ex" / "designs" / "droplet.toml"
+    os.utime(other, (1_000_000_000, 1_000_000_000))
+    out = cli("examples", tmp_path / "ex")
+    assert out.code == 2 and out.stdout == ""
+    assert out.stderr == (
+        f"kirigami: error: {edited} is there already and differs from the bundled example: "
+        "nothing was written (--force replaces it)\n"
+    )
+    assert edited.read_bytes().endswith(b"# my change\n")
+    assert other.stat().st_mtime == 1_000_000_000
+    assert cli("examples", tmp_path / "ex", "--force", "-q").code == 0
+    assert edited.read_bytes() == (DESIGNS / "vase.toml").read_bytes()
 
 
 def test_python_dash_m_runs_the_command():

@@ -12,7 +12,7 @@ from pathlib import Path
 
 from kirigami_cli.errors import InputError
 
-__all__ = ["example_files", "examples_root"]
+__all__ = ["example_files", "examples_root", "files_to_write"]
 
 #: What is copied, relative to the root (glob patterns).
 PATTERNS = ("designs/*.toml", "designs/fig1/*.toml", "docs/target-format.md")
@@ -40,3 +40,28 @@ def example_files(root: Path | None = None) -> dict[str, bytes]:
         for path in sorted(root.glob(pattern)):
             out[path.relative_to(root).as_posix()] = path.read_bytes()
     return out
+
+
+def files_to_write(directory: Path, force: bool = False) -> dict[Path, bytes]:
+    """The examples' contents by destination path under ``directory``.
+
+    A file already there with other contents (an example the user edited) is
+    never replaced silently: without ``force`` the whole copy is refused, so
+    nothing is written.
+
+    Raises
+    ------
+    InputError
+        If a destination exists and differs from its example, unless ``force``;
+        if a destination is a folder.
+    """
+    files = {directory / name: data for name, data in example_files().items()}
+    for path, data in files.items():
+        if path.is_dir():
+            raise InputError(f"{path} is a folder, where the example {path.name} goes")
+        if not force and path.is_file() and path.read_bytes() != data:
+            raise InputError(
+                f"{path} is there already and differs from the bundled example: nothing "
+                "was written (--force replaces it)"
+            )
+    return files
