@@ -49,16 +49,16 @@ def files_to_write(directory: Path, force: bool = False) -> dict[Path, bytes]:
     never replaced silently: without ``force`` the whole copy is refused, so
     nothing is written.
 
+    A destination that is a folder is left to the writer, which refuses it as
+    it refuses any output.
+
     Raises
     ------
     InputError
-        If a destination exists and differs from its example, unless ``force``;
-        if a destination is a folder.
+        If a destination exists and differs from its example, unless ``force``.
     """
     files = {directory / name: data for name, data in example_files().items()}
     for path, data in files.items():
-        if path.is_dir():
-            raise InputError(f"{path} is a folder, where the example {path.name} goes")
         if not force and path.is_file() and path.read_bytes() != data:
             raise InputError(
                 f"{path} is there already and differs from the bundled example: nothing "
