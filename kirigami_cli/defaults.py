@@ -10,6 +10,8 @@ any numerics. Lengths in mm.
 
 #: Inverse methods, cheapest first; ``auto`` tries the others in this order.
 METHODS = ("affine", "local", "optimize", "auto")
+#: The methods that search (their summary says how long they took).
+SEARCHING_METHODS = ("optimize", "auto")
 
 #: Default inverse method: the paper's affine map (Eq. 8).
 METHOD = "affine"

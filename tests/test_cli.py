@@ -146,6 +146,39 @@ def test_graded_ends_say_how_wide_the_ribbons_are(cli, tmp_path):
     assert "31 ribbons" in uniform.stdout and "mm wide" not in uniform.stdout
 
 
+def test_a_searching_method_says_how_long_it_took_and_no_file_does(cli, write_target):
+    import re
+
+    target = write_target(DOME)
+    runs = [
+        cli(
+            "design",
+            target,
+            "-o",
+            target.parent / name,
+            "--method",
+            "optimize",
+            "--boundary-samples",
+            "32",
+            "--format",
+            "json",
+        )
+        for name in ("a", "b")
+    ]
+    for out in runs:
+        assert out.code == 0, out.stderr
+        (took,) = re.findall(
+            r"^  optimize took (\d+\.\d) s, its verification included$", out.stdout, re.M
+        )
+        assert float(took) > 0.0
+        assert re.search(r"^  refined in \d+ energy-model solves", out.stdout, re.M)
+    # the time is the terminal's only: the reports stay byte-identical
+    first, second = ((target.parent / n / "dome.json").read_bytes() for n in ("a", "b"))
+    assert first == second and b"took" not in first
+    affine = cli("design", target, "-o", target.parent / "c", "--format", "json")
+    assert affine.code == 0 and " took " not in affine.stdout
+
+
 def test_failed_run_leaves_existing_outputs_untouched(cli, write_target):
     target = write_target(DOME)
     out_dir = target.parent / "out"

@@ -8,8 +8,9 @@ the :class:`DesignRun` it returns renders its files as strings/bytes only
 
 from __future__ import annotations
 
+import time
 from collections.abc import Callable, Iterable
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 from kirigami_cli.app.predict_run import sway_note
@@ -24,6 +25,7 @@ from kirigami_cli.defaults import (
     METHODS,
     MIN_LIGAMENT,
     POLISH,
+    SEARCHING_METHODS,
     SLIT_STYLE,
     SLIT_STYLES,
     STROKE_WIDTH,
@@ -197,6 +199,10 @@ class DesignRun:
     page_offset : tuple of float
         Where the sheet sits in the cut files: its point ``(x, y)`` is at
         ``(x + dx, y + dy)`` (mm), the layout's lower-left corner at the margin.
+    design_seconds : float or None
+        Wall time of the design, its method and verification (s), where
+        :func:`run_design` timed it. Said in the summary of a searching method;
+        never written to a file, which would then differ from run to run.
     """
 
     design: Design
@@ -205,6 +211,7 @@ class DesignRun:
     fabrication_warnings: tuple[str, ...] = ()
     grips: GripDistances | None = field(default=None, repr=False)
     page_offset: tuple[float, float] = (0.0, 0.0)
+    design_seconds: float | None = None
 
     @property
     def name(self) -> str:
@@ -335,6 +342,11 @@ class DesignRun:
         else:
             lines.append("  not verified (--no-verify)")
         lines += [f"  {note}" for note in d.notes]
+        if self.design_seconds is not None and self.options.method in SEARCHING_METHODS:
+            lines.append(
+                f"  {self.options.method} took {self.design_seconds:.1f} s, "
+                "its verification included"
+            )
         if self.grips is not None:
             lines.append(self.grips.summary())
         return "\n".join(lines)
@@ -398,23 +410,24 @@ def run_design(
     if isinstance(doc, StackSpec):
         raise ValueError("a file of stacked layers is designed by app.stack_run.design_stack")
     if isinstance(doc, PrecursorSpec):
-        design = make_precursor_design(doc)
-    else:
-        design = make_design(
-            doc,
-            Options(
-                method=opts.method,
-                verify=opts.verify,
-                tolerance=opts.tolerance,
-                boundary_samples=opts.boundary_samples,
-                max_error=opts.max_error,
-                verify_model=opts.verify_model,
-                grip=opts.grip,
-                grip_size=opts.grip_size,
-                polish=opts.polish,
-            ),
-        )
-    return lay_out_design(design, opts)
+        return lay_out_design(make_precursor_design(doc), opts)
+    started = time.perf_counter()
+    design = make_design(
+        doc,
+        Options(
+            method=opts.method,
+            verify=opts.verify,
+            tolerance=opts.tolerance,
+            boundary_samples=opts.boundary_samples,
+            max_error=opts.max_error,
+            verify_model=opts.verify_model,
+            grip=opts.grip,
+            grip_size=opts.grip_size,
+            polish=opts.polish,
+        ),
+    )
+    seconds = time.perf_counter() - started
+    return replace(lay_out_design(design, opts), design_seconds=seconds)
 
 
 def lay_out_design(design: Design, options: DesignOptions | None = None) -> DesignRun:
