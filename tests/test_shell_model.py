@@ -219,10 +219,17 @@ def test_sway_is_the_distance_from_the_mirror_image(dome):
 
 def test_on_a_mirrored_mesh_the_small_circle_does_not_sway():
     """The default mesh's triangles are not mirror images and start a sway of their
-    own; on a mirrored mesh the small circle, stable when symmetric, keeps its
-    symmetry to rounding."""
+    own; on a mirrored mesh the small circle keeps its symmetry to rounding.
+
+    Checked at eps = 0.06, before the continuation's first hard step (near 0.08).
+    Beyond it the sheet has a swayed stable state beside the symmetric one, and
+    which the continuation lands on depends on its adaptive steps, so on the
+    machine's rounding: at 0.3 one machine here gave the symmetric state and
+    another a sway of 1.9 mm."""
+    swayed = ShellModel(small_circle(), **PET)
+    assert shell_prediction(swayed, swayed.solve(0.06)).sway > 0.01
     model = ShellModel(small_circle(), mirrored_mesh=True, **PET)
-    assert shell_prediction(model, model.solve(0.3)).sway < 1e-9
+    assert shell_prediction(model, model.solve(0.06)).sway < 1e-9
 
 
 def test_a_swayed_sheet_gets_a_note_and_a_symmetric_one_does_not():
