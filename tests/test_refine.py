@@ -85,6 +85,7 @@ class _Reported:
         self.real = real
         self.model = "stand-in"
         self.error = SimpleNamespace(score=score, boundary_max=outline)
+        self.boundary_max = outline
 
     def __getattr__(self, name):
         return getattr(self.real, name)

@@ -129,6 +129,17 @@ def test_verify_reproduces_the_golden_reports_verification(name):
     assert golden["peak_bending_strain"] == pytest.approx(got["peak_bending_strain"], rel=1e-8)
 
 
+def test_the_outline_error_alone_is_the_errors_and_costs_no_surface_distance(vase, vase_prediction):
+    """A search tests its outline rule on ``boundary_max`` before it needs the
+    surface distance: the same number as the whole comparison's, and reading it
+    leaves the comparison (the surface distance) unmeasured."""
+    _, shape = vase
+    check = compare(shape, vase_prediction)
+    outline = check.boundary_max
+    assert "error" not in check.__dict__
+    assert outline == check.error.boundary_max and outline > 1.0  # the vase's 7 mm
+
+
 def test_verify_is_predict_then_compare(vase):
     design, target = vase
     eps = design.mapping.eps_re

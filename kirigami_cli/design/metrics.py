@@ -294,6 +294,27 @@ def _like_the_targets_ends(pred_upper: np.ndarray, target_upper: np.ndarray) -> 
     return pred_upper[keep]
 
 
+def outline_deviation(target_upper: np.ndarray, pred_upper: np.ndarray) -> np.ndarray:
+    """|dy| of the predicted half outline from the target's, at the target's x
+    stations inside the prediction's x-range (mm); ``[inf]`` where there are none.
+
+    The outline part of :func:`shape_error`, on its own: it needs no surface
+    samples, so a search can test its outline rule before paying for the rest.
+
+    Parameters
+    ----------
+    target_upper : ndarray, shape (k, 2)
+        Target upper half outline (x, y), x increasing.
+    pred_upper : ndarray, shape (q, 2)
+        Predicted upper half of the deformed outline (x, y).
+    """
+    order = np.argsort(pred_upper[:, 0], kind="stable")
+    px, py = _like_the_targets_ends(pred_upper[order], target_upper).T
+    inside = (target_upper[:, 0] >= px[0]) & (target_upper[:, 0] <= px[-1])
+    dy = np.abs(np.interp(target_upper[inside, 0], px, py) - target_upper[inside, 1])
+    return dy if dy.size else np.array([np.inf])
+
+
 def shape_error(
     target_backbone: np.ndarray,
     target_upper: np.ndarray,
@@ -325,12 +346,7 @@ def shape_error(
     length = float(np.ptp(target_upper[:, 0]))
     z_t = np.interp(pred_apex[:, 0], target_backbone[:, 0], target_backbone[:, 1])
     dz = np.abs(np.abs(pred_apex[:, 1]) - z_t)
-    order = np.argsort(pred_upper[:, 0], kind="stable")
-    px, py = _like_the_targets_ends(pred_upper[order], target_upper).T
-    inside = (target_upper[:, 0] >= px[0]) & (target_upper[:, 0] <= px[-1])
-    dy = np.abs(np.interp(target_upper[inside, 0], px, py) - target_upper[inside, 1])
-    if dy.size == 0:
-        dy = np.array([np.inf])
+    dy = outline_deviation(target_upper, pred_upper)
     p = np.array(pred_points, dtype=float)
     p[:, 2] = np.abs(p[:, 2])
     t = np.asarray(target_points, dtype=float)

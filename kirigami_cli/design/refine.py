@@ -232,10 +232,10 @@ def refine(
     def better(check: Verification, than: Verification = first, outline=None) -> bool:
         """Lower surface distance than ``than`` (by more than rounding), outline error
         no higher than ``than``'s (or than ``outline``, mm, where given)."""
-        limit = than.error.boundary_max if outline is None else outline
-        return (
+        limit = than.boundary_max if outline is None else outline
+        # the outline first: it costs no surface distance
+        return check.boundary_max <= limit and (
             check.error.score < than.error.score * (1.0 - IMPROVEMENT_RTOL)
-            and check.error.boundary_max <= limit
         )
 
     def attempt(ring: np.ndarray, slit_x: np.ndarray, eps: float, begin=None):
@@ -377,7 +377,7 @@ def refine(
 
         def surface(p: np.ndarray) -> float:
             got = candidate(p, begin)
-            if got is None or got[2].error.boundary_max > first.error.boundary_max:
+            if got is None or got[2].boundary_max > first.boundary_max:
                 return _FAILED
             trials.append((p.copy(), got))
             return got[2].error.score
@@ -390,7 +390,7 @@ def refine(
             options={"maxfev": budget, "initial_simplex": np.vstack([p_from, p_from + step])},
         )
         # the best trial, wherever the simplex ended (ties: the first found)
-        limit = first.error.boundary_max
+        limit = first.boundary_max
         kept = [(got, p) for p, got in trials if better(got[2], at, limit) and better(got[2])]
         return min(kept, key=lambda gp: gp[0][2].error.score) if kept else None
 
@@ -536,7 +536,7 @@ def refine(
         # sheet the accurate model would refuse, unless the kept one is refused too
         if not makeable(corrected[0], check_corrected):
             break
-        if kept_makeable and not better(check_corrected, kept[2], accurate.error.boundary_max):
+        if kept_makeable and not better(check_corrected, kept[2], accurate.boundary_max):
             break
         kept = (corrected[0], corrected[1], check_corrected)
         kept_makeable = True

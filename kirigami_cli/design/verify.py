@@ -19,6 +19,7 @@ from kirigami_cli.design.metrics import (
     ShapeError,
     cross_section_deviation,
     end_floor,
+    outline_deviation,
     shape_error,
     target_surface_mesh,
 )
@@ -69,7 +70,8 @@ class Verification:
 
     The deviation (:attr:`error`) is measured on first use: an optimizer that
     needs only the apexes and the outline of a trial does not pay for the
-    surface distance.
+    surface distance, nor one that needs only the outline error
+    (:attr:`boundary_max`) to turn a trial down.
     """
 
     model: str
@@ -83,6 +85,12 @@ class Verification:
     def error(self) -> ShapeError:
         """The prediction against the target, grips aligned (:func:`compare`)."""
         return _shape_error(self.target, self.prediction, self.shift_x)
+
+    @cached_property
+    def boundary_max(self) -> float:
+        """The outline error alone (mm), ``error.boundary_max`` without the
+        surface distance: a search's outline rule tests this first."""
+        return float(outline_deviation(self.target.upper, self.predicted_upper()).max())
 
     @cached_property
     def end_floor(self) -> float:
