@@ -281,6 +281,29 @@ def test_a_negative_curvature_step_goes_down_the_slope(slope):
     assert np.sign(trial[0]) == -np.sign(slope)
 
 
+def test_the_unstable_mode_is_found_where_stable_ones_lie_nearer_zero():
+    """Past a ribbon's snap the negative eigenvalue can lie farther from zero than
+    three positive ones (here -1 beside 0.01, 0.02, 0.03): the step still goes
+    down the unstable mode, not None (the three nearest zero alone are all
+    positive)."""
+    import scipy.sparse as sp
+
+    from kirigami_cli.mechanics.shell.solver import _negative_curvature_step
+
+    stiff = np.array([0.01, 0.02, 0.03, 5.0, 6.0, 7.0])
+
+    def energy(u):
+        return float(-0.5 * u[0] ** 2 + 0.25 * u[0] ** 4 + 0.5 * stiff @ u[1:] ** 2)
+
+    h = sp.csr_matrix(np.diag(np.concatenate([[-1.0], stiff])))
+    u = np.zeros(7)
+    moved = _negative_curvature_step(energy, u, np.arange(7), h, energy(u), step_size=0.1)
+    assert moved is not None
+    trial, e1 = moved
+    assert e1 < energy(u) and abs(trial[0]) > 0.05
+    np.testing.assert_allclose(trial[1:], 0.0, atol=1e-8)
+
+
 def test_newton_leaves_an_exactly_symmetric_saddle_for_a_stable_state():
     """On the saddle itself (no slope, no imperfection) the solver steps off along
     the unstable mode, deterministically, and ends on one of the two wells."""

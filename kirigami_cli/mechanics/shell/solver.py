@@ -197,7 +197,7 @@ def minimize(
         is positive definite.
     saddle_tol : float, optional
         Where the Hessian is indefinite and ``max |gradient|`` is below this
-        (default ``1e3 tol``), the step follows the most negative curvature.
+        (default ``1e3 tol``), the step follows a mode of negative curvature.
     step_size : float
         Largest displacement of such a step (the unknowns' units).
     block : FreeBlock, optional
@@ -242,7 +242,7 @@ def minimize(
         if near and fac.negative > 0:
             # at (or near) a saddle, e.g. a symmetric state past a symmetry-breaking
             # bifurcation, Newton's step has no component along the unstable mode:
-            # step down the direction of most negative curvature instead
+            # step down a direction of negative curvature instead
             moved = _negative_curvature_step(energy, u, free, block.matrix(full), e0, step_size)
             if moved is not None:
                 u, e0 = moved
@@ -291,7 +291,8 @@ def _line_search(energy, u, free, step, slope, e0):
 
 
 def _negative_curvature_step(energy, u, free, h, e0, step_size):
-    """Move along the eigenvector of the most negative eigenvalue of ``h``.
+    """Move along an eigenvector of a negative eigenvalue of ``h``
+    (:func:`_negative_mode`).
 
     The vector's own sign (its largest entry positive) is tried first, so the
     result is deterministic, then the other: exactly on a symmetric saddle either
@@ -300,21 +301,50 @@ def _negative_curvature_step(energy, u, free, h, e0, step_size):
     tried. The length halves from ``step_size`` until the energy falls. Returns
     ``(u, energy)`` or None if no length of either sign lowers it.
     """
-    try:
-        # a fixed start vector: ARPACK's default is random, and so would be the result
-        start = np.linspace(1.0, 2.0, h.shape[0])
-        vals, vecs = spla.eigsh(h, k=3, sigma=0.0, which="LM", v0=start)
-    except (RuntimeError, spla.ArpackNoConvergence):
+    v = _negative_mode(h)
+    if v is None:
         return None
-    k = int(np.argmin(vals))
-    if vals[k] >= 0:
-        return None
-    v = vecs[:, k]
     v = v * np.sign(v[np.argmax(np.abs(v))]) / np.max(np.abs(v))
     for direction in (v, -v):
         moved = _descend_along(energy, u, free, direction, e0, step_size)
         if moved is not None:
             return moved
+    return None
+
+
+#: Shifts below zero, in units of the largest of the three eigenvalues nearest
+#: zero, about which a negative eigenvalue farther out is looked for.
+_NEGATIVE_SHIFTS = (1.0, 10.0, 100.0, 1000.0, 1e4)
+
+
+def _negative_mode(h) -> np.ndarray | None:
+    """An eigenvector of a negative eigenvalue of the symmetric matrix ``h``, or
+    None where none is found.
+
+    The lowest of the three eigenvalues nearest zero (shift-invert about 0), if it
+    is negative: at a bifurcation, the mode that has just gone soft. Where all
+    three are positive while the factorisation counts negative pivots, the
+    negative ones lie farther from zero than they (past a ribbon's snap, say),
+    and the eigenvalue nearest each shift below zero in :data:`_NEGATIVE_SHIFTS`
+    is taken in turn, the first negative one found.
+    """
+    # a fixed start vector: ARPACK's default is random, and so would be the result
+    start = np.linspace(1.0, 2.0, h.shape[0])
+    try:
+        vals, vecs = spla.eigsh(h, k=3, sigma=0.0, which="LM", v0=start)
+    except (RuntimeError, spla.ArpackNoConvergence):
+        return None
+    k = int(np.argmin(vals))
+    if vals[k] < 0:
+        return vecs[:, k]
+    scale = float(np.max(np.abs(vals)))
+    for shift in _NEGATIVE_SHIFTS:
+        try:
+            val, vec = spla.eigsh(h, k=1, sigma=-shift * scale, which="LM", v0=start)
+        except (RuntimeError, spla.ArpackNoConvergence):
+            continue
+        if val[0] < 0:
+            return vec[:, 0]
     return None
 
 
