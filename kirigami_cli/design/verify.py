@@ -84,7 +84,20 @@ class Verification:
     @cached_property
     def error(self) -> ShapeError:
         """The prediction against the target, grips aligned (:func:`compare`)."""
-        return _shape_error(self.target, self.prediction, self.shift_x)
+        pred, shift = self.prediction, self.shift_x
+        # the whole sheet (ribbons, band and solid ends) against the whole target surface
+        verts, faces = pred.surface_mesh(samples=33, include_boundary=True)
+        verts = verts + np.array([shift, 0.0, 0.0])
+        curves = pred.ribbon_curves(33) + np.array([shift, 0.0, 0.0])
+        return shape_error(
+            self.target.backbone,
+            self.target.upper,
+            self.target.surface_samples,
+            self.predicted_apex(),
+            self.predicted_upper(),
+            sample_triangles(verts, faces, SURFACE_SPACING),
+            cross_section=cross_section_deviation(curves, self.target.upper, self.target.m),
+        )
 
     @cached_property
     def boundary_max(self) -> float:
@@ -205,25 +218,3 @@ def compare(
     x_pred = pred.boundary[:, 0]
     shift = 0.5 * (target.upper[0, 0] + target.upper[-1, 0]) - 0.5 * (x_pred.min() + x_pred.max())
     return Verification(pred.model, float(pred.strain), target, pred, float(shift), cap_lengths)
-
-
-def _shape_error(
-    target: TargetShape, pred: forward.Prediction | ShellPrediction, shift: float
-) -> ShapeError:
-    apex = pred.front_profile().copy()
-    apex[:, 0] += shift
-    pred_upper = outer_upper(pred)
-    pred_upper[:, 0] += shift
-    # the whole sheet (ribbons, band and solid ends) against the whole target surface
-    verts, faces = pred.surface_mesh(samples=33, include_boundary=True)
-    verts = verts + np.array([shift, 0.0, 0.0])
-    curves = pred.ribbon_curves(33) + np.array([shift, 0.0, 0.0])
-    return shape_error(
-        target.backbone,
-        target.upper,
-        target.surface_samples,
-        apex,
-        pred_upper,
-        sample_triangles(verts, faces, SURFACE_SPACING),
-        cross_section=cross_section_deviation(curves, target.upper, target.m),
-    )
