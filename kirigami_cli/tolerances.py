@@ -128,6 +128,11 @@ MIN_RIBBONS = 5
 #: 4e-15 where another found nothing).
 IMPROVEMENT_RTOL = 1e-9
 
+#: A lower bound computed with other arithmetic than the quantity it bounds (the
+#: surface distance's bound, numpy's sums against scipy's compiled search) is
+#: rounded down by this relative margin, many times any rounding between them.
+BOUND_RTOL = 1e-9
+
 #: Peak strains within this relative difference are the same peak (the mirror
 #: images on a symmetric sheet, apart by the solver's rounding): the one reported
 #: is the lowest in x, then y, so that rounding cannot move it to the other side.

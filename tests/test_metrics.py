@@ -21,6 +21,7 @@ from kirigami_cli.design.metrics import (
     cross_section_deviation,
     end_floor,
     shape_error,
+    surface_distance_bound,
     target_surface,
     target_surface_mesh,
 )
@@ -151,6 +152,44 @@ def test_surface_distance_is_the_symmetric_hausdorff_distance(seed, n, k):
     assert err.surface_max == pytest.approx(_hausdorff(target, folded), rel=1e-12)
     ref = max(directed_hausdorff(target, folded)[0], directed_hausdorff(folded, target)[0])
     assert err.surface_max == pytest.approx(ref, rel=1e-12)
+
+
+@settings(max_examples=40, deadline=None, derandomize=True)
+@given(
+    seed=st.integers(0, 2**32 - 1),
+    n=st.integers(1, 40),
+    k=st.integers(1, 40),
+    near=st.tuples(*[st.floats(-6.0, 6.0)] * 3),
+)
+def test_the_surface_distance_bound_is_never_above_it_and_is_it_at_its_place(seed, n, k, near):
+    """The bound a search turns trials down with: below the surface distance
+    wherever it is taken, and equal to it (but for its rounding margin) at the
+    place the distance names, whichever side's point that is."""
+    rng = np.random.default_rng(seed)
+    target = rng.uniform(-5.0, 5.0, (n, 3))
+    target[:, 2] = np.abs(target[:, 2])
+    pred = rng.uniform(-5.0, 5.0, (k, 3))  # z of either sign: folded as the distance folds it
+    line = np.array([[-5.0, 1.0], [5.0, 1.0]])
+    err = shape_error(line, line, target, line, line, pred)
+    assert surface_distance_bound(target, pred, near) <= err.surface_max
+    at_its_place = surface_distance_bound(target, pred, err.surface_max_at)
+    assert at_its_place <= err.surface_max
+    assert at_its_place == pytest.approx(err.surface_max, rel=1e-8)
+
+
+def test_the_surface_distance_bound_at_a_place_where_the_sheets_are_close_is_low():
+    """Taken away from the largest distance, the bound is that place's: a
+    flat sheet 0.5 mm above a target with a 3 mm bump has its distance (3 mm)
+    at the bump and its bound 0.5 mm far from it."""
+    x, y = np.meshgrid(np.linspace(0.0, 10.0, 41), np.linspace(-2.0, 2.0, 17))
+    target = np.column_stack([x.ravel(), y.ravel(), np.zeros(x.size)])
+    target[np.argmin(np.hypot(target[:, 0] - 5.0, target[:, 1])), 2] = 3.0
+    pred = target * [1.0, 1.0, 0.0] + [0.0, 0.0, 0.5]
+    line = np.array([[0.0, 1.0], [10.0, 1.0]])
+    err = shape_error(line, line, target, line, line, pred)
+    assert err.surface_max == pytest.approx(2.5) and err.surface_max_at == (5.0, 0.0, 3.0)
+    assert surface_distance_bound(target, pred, (1.0, 1.0, 0.0)) == pytest.approx(0.5)
+    assert surface_distance_bound(target, pred, (5.0, 0.0, 3.0)) == pytest.approx(2.5)
 
 
 def test_surface_distance_counts_both_directions():

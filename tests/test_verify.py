@@ -140,6 +140,26 @@ def test_the_outline_error_alone_is_the_errors_and_costs_no_surface_distance(vas
     assert outline == check.error.boundary_max and outline > 1.0  # the vase's 7 mm
 
 
+def test_closer_than_is_the_surface_distances_order_and_turns_down_without_measuring(vase):
+    """The grid slide's test: exactly ``error.score < other.error.score``; a
+    sheet farther at the other's worst place is turned down without its own
+    surface distance, and a sheet closer is measured."""
+    design, shape = vase
+    eps = design.mapping.eps_re
+    near = verify(shape, design.precursor, eps, boundary_samples=32, **SHEET)
+    far = verify(shape, design.precursor, 0.6 * eps, boundary_samples=32, **SHEET)
+    assert far.error.score > near.error.score  # the vase less stretched: farther
+    fresh_far = verify(shape, design.precursor, 0.6 * eps, boundary_samples=32, **SHEET)
+    assert not fresh_far.closer_than(near)
+    assert "error" not in fresh_far.__dict__  # turned down by the bound alone
+    fresh_near = verify(shape, design.precursor, eps, boundary_samples=32, **SHEET)
+    assert far.closer_than(fresh_near) is False and near.closer_than(far) is True
+    assert not fresh_near.closer_than(near)  # equal is not closer
+    other = TargetShape(shape.backbone, shape.upper, shape.m)
+    with pytest.raises(ValueError, match="same target"):
+        compare(other, near.prediction).closer_than(near)
+
+
 def test_verify_is_predict_then_compare(vase):
     design, target = vase
     eps = design.mapping.eps_re

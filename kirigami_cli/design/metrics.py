@@ -14,6 +14,7 @@ import numpy as np
 
 from kirigami_cli.geometry.point_search import directed_hausdorff
 from kirigami_cli.mechanics import elastica
+from kirigami_cli.tolerances import BOUND_RTOL
 
 
 @dataclass(frozen=True)
@@ -313,6 +314,50 @@ def outline_deviation(target_upper: np.ndarray, pred_upper: np.ndarray) -> np.nd
     inside = (target_upper[:, 0] >= px[0]) & (target_upper[:, 0] <= px[-1])
     dy = np.abs(np.interp(target_upper[inside, 0], px, py) - target_upper[inside, 1])
     return dy if dy.size else np.array([np.inf])
+
+
+def surface_distance_bound(
+    target_points: np.ndarray, pred_points: np.ndarray, near: tuple[float, float, float]
+) -> float:
+    """A lower bound on :func:`shape_error`'s surface distance, from two samples.
+
+    The larger of the distances from the predicted sample nearest ``near`` to
+    the target's samples and from the target's sample nearest ``near`` to the
+    predicted ones: each is one term of the maximum the surface distance takes,
+    so it is never above it, and where the distance is largest at ``near`` (the
+    place another, similar sheet had its largest) it is that distance. Four
+    scans of the samples instead of the two searches: a search turning down a
+    trial that is farther there skips the surface distance.
+
+    Parameters
+    ----------
+    target_points : ndarray, shape (p, 3)
+        Sampled target surface (mm).
+    pred_points : ndarray, shape (s, 3)
+        Sampled predicted surface (mm), folded to z >= 0 here as there.
+    near : tuple of float
+        A place (x, y, z) in the target frame (mm).
+
+    Returns
+    -------
+    float
+        mm, rounded down by ``BOUND_RTOL`` so that no difference of rounding
+        from the search's own arithmetic can put it above the surface distance.
+    """
+    p = np.array(pred_points, dtype=float)
+    p[:, 2] = np.abs(p[:, 2])
+    t = np.asarray(target_points, dtype=float)
+    at = np.asarray(near, dtype=float)
+    from_pred = p[np.argmin(_squared_distances(p, at))]
+    from_target = t[np.argmin(_squared_distances(t, at))]
+    nearest = max(_squared_distances(t, from_pred).min(), _squared_distances(p, from_target).min())
+    return float(np.sqrt(nearest)) * (1.0 - BOUND_RTOL)
+
+
+def _squared_distances(points: np.ndarray, point: np.ndarray) -> np.ndarray:
+    """Squared distances (mm^2) from each of ``points`` (n, 3) to ``point`` (3,)."""
+    d = points - point
+    return d[:, 0] * d[:, 0] + d[:, 1] * d[:, 1] + d[:, 2] * d[:, 2]
 
 
 def shape_error(

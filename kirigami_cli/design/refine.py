@@ -4,7 +4,9 @@ The paper notes that high accuracy "will need local optimization of the boundary
 curve". We start from the affine precursor, first slide its slit grid along X
 (``GRID_OFFSETS`` offsets over one pitch; the grid is centred on the sheet, which
 on a sheet with one round and one pointed end leaves the round end solid for up
-to a pitch more than it needs) to the offset of lowest surface distance, then
+to a pitch more than it needs) to the offset of lowest surface distance (an
+offset already farther at the best one's worst place is turned down by a lower
+bound, :meth:`Verification.closer_than`, without its own surface distance), then
 adjust
 
 * its half-width profile, ``Y(x) = Y_0(x) exp(sum_k a_k phi_k(x))`` with piecewise
@@ -271,7 +273,7 @@ def refine(
         if offset == 0.0:
             continue
         got = attempt(outline, grid + offset, strain, first.prediction)
-        if got is not None and got[2].error.score < slid_check.error.score:
+        if got is not None and got[2].closer_than(slid_check):
             slid, _, slid_check = got
     slit_frac = (np.array([s.x for s in slid.slits]) - x0) / (x1 - x0)
     basis = _hats(upper0[:, 0], np.linspace(x0, x1, nodes))

@@ -21,6 +21,7 @@ from kirigami_cli.design.metrics import (
     end_floor,
     outline_deviation,
     shape_error,
+    surface_distance_bound,
     target_surface_mesh,
 )
 from kirigami_cli.geometry.outline import upper_half
@@ -84,20 +85,39 @@ class Verification:
     @cached_property
     def error(self) -> ShapeError:
         """The prediction against the target, grips aligned (:func:`compare`)."""
-        pred, shift = self.prediction, self.shift_x
-        # the whole sheet (ribbons, band and solid ends) against the whole target surface
-        verts, faces = pred.surface_mesh(samples=33, include_boundary=True)
-        verts = verts + np.array([shift, 0.0, 0.0])
-        curves = pred.ribbon_curves(33) + np.array([shift, 0.0, 0.0])
+        curves = self.prediction.ribbon_curves(33) + np.array([self.shift_x, 0.0, 0.0])
         return shape_error(
             self.target.backbone,
             self.target.upper,
             self.target.surface_samples,
             self.predicted_apex(),
             self.predicted_upper(),
-            sample_triangles(verts, faces, SURFACE_SPACING),
+            self.surface_samples,
             cross_section=cross_section_deviation(curves, self.target.upper, self.target.m),
         )
+
+    @cached_property
+    def surface_samples(self) -> np.ndarray:
+        """Points on the whole predicted sheet (ribbons, band and solid ends),
+        :data:`SURFACE_SPACING` apart, in the target frame, (s, 3) (mm)."""
+        verts, faces = self.prediction.surface_mesh(samples=33, include_boundary=True)
+        verts = verts + np.array([self.shift_x, 0.0, 0.0])
+        return sample_triangles(verts, faces, SURFACE_SPACING)
+
+    def closer_than(self, other: Verification) -> bool:
+        """Whether this prediction's surface distance is below ``other``'s (the
+        same target): ``error.score < other.error.score``, exactly, but where a
+        lower bound at the place of ``other``'s largest distance already says no
+        (:func:`~kirigami_cli.design.metrics.surface_distance_bound`, a few ms),
+        without measuring this one's surface distance (tens of ms)."""
+        if other.target is not self.target:
+            raise ValueError("closer_than compares two predictions of the same target")
+        bound = surface_distance_bound(
+            self.target.surface_samples, self.surface_samples, other.error.surface_max_at
+        )
+        if bound >= other.error.surface_max:
+            return False
+        return self.error.score < other.error.score
 
     @cached_property
     def boundary_max(self) -> float:
