@@ -6,6 +6,7 @@ designs reproduce the verification numbers of their golden reports.
 """
 
 import json
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -158,6 +159,28 @@ def test_closer_than_is_the_surface_distances_order_and_turns_down_without_measu
     other = TargetShape(shape.backbone, shape.upper, shape.m)
     with pytest.raises(ValueError, match="same target"):
         compare(other, near.prediction).closer_than(near)
+
+
+def test_closer_than_also_bounds_at_the_places_it_is_given(vase):
+    """Where the other's worst place says nothing (the trial is close there), a
+    place from ``places`` where the trial is far turns it down unmeasured;
+    without it the trial is measured, and the answer is the same."""
+    design, shape = vase
+    eps = design.mapping.eps_re
+
+    def check(strain):
+        return verify(shape, design.precursor, strain, boundary_samples=32, **SHEET)
+
+    near, far = check(eps), check(0.6 * eps)
+    # the other as measured, but its worst place moved to the grip, where every sheet is held
+    grip = (float(shape.upper[0, 0]), 0.0, 0.0)
+    other = check(eps)
+    other.__dict__["error"] = replace(near.error, surface_max_at=grip)
+    alone = check(0.6 * eps)
+    assert not alone.closer_than(other) and alone.measured
+    helped = check(0.6 * eps)
+    assert not helped.closer_than(other, [grip, far.error.surface_max_at])
+    assert not helped.measured
 
 
 def test_verify_is_predict_then_compare(vase):

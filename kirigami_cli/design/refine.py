@@ -5,8 +5,9 @@ curve". We start from the affine precursor, first slide its slit grid along X
 (``GRID_OFFSETS`` offsets over one pitch; the grid is centred on the sheet, which
 on a sheet with one round and one pointed end leaves the round end solid for up
 to a pitch more than it needs) to the offset of lowest surface distance (an
-offset already farther at the best one's worst place is turned down by a lower
-bound, :meth:`Verification.closer_than`, without its own surface distance), then
+offset already farther, at the best one's or another measured offset's worst
+place, is turned down by a lower bound, :meth:`Verification.closer_than`,
+without its own surface distance), then
 adjust
 
 * its half-width profile, ``Y(x) = Y_0(x) exp(sum_k a_k phi_k(x))`` with piecewise
@@ -269,12 +270,19 @@ def refine(
     grid = np.array([s.x for s in start.slits])
     slid, slid_check = start, first
     graded = None
+    # where each offset measured had its largest distance: a neighbouring offset
+    # is likely as far there, which a bound says without its surface distance
+    worst_places = [first.error.surface_max_at]
     for offset in np.linspace(-0.5, 0.5, GRID_OFFSETS) * start.pitch:
         if offset == 0.0:
             continue
         got = attempt(outline, grid + offset, strain, first.prediction)
-        if got is not None and got[2].closer_than(slid_check):
+        if got is None:
+            continue
+        if got[2].closer_than(slid_check, worst_places[::-1]):
             slid, _, slid_check = got
+        if got[2].measured:
+            worst_places.append(got[2].error.surface_max_at)
     slit_frac = (np.array([s.x for s in slid.slits]) - x0) / (x1 - x0)
     basis = _hats(upper0[:, 0], np.linspace(x0, x1, nodes))
     apex = first.predicted_apex()

@@ -8,6 +8,7 @@ backbone, outline and surface are compared with the target's.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from functools import cached_property
 from typing import TYPE_CHECKING
@@ -104,20 +105,35 @@ class Verification:
         verts = verts + np.array([self.shift_x, 0.0, 0.0])
         return sample_triangles(verts, faces, SURFACE_SPACING)
 
-    def closer_than(self, other: Verification) -> bool:
+    def closer_than(
+        self, other: Verification, places: Sequence[tuple[float, float, float]] = ()
+    ) -> bool:
         """Whether this prediction's surface distance is below ``other``'s (the
         same target): ``error.score < other.error.score``, exactly, but where a
-        lower bound at the place of ``other``'s largest distance already says no
-        (:func:`~kirigami_cli.design.metrics.surface_distance_bound`, a few ms),
-        without measuring this one's surface distance (tens of ms)."""
+        lower bound already says no
+        (:func:`~kirigami_cli.design.metrics.surface_distance_bound`, a few ms
+        each), without measuring this one's surface distance (tens of ms).
+
+        The bound is taken at the place of ``other``'s largest distance, then at
+        each of ``places`` (x, y, z in the target frame, mm: where similar sheets
+        had theirs), until one says no."""
         if other.target is not self.target:
             raise ValueError("closer_than compares two predictions of the same target")
-        bound = surface_distance_bound(
-            self.target.surface_samples, self.surface_samples, other.error.surface_max_at
-        )
-        if bound >= other.error.surface_max:
-            return False
+        limit = other.error.surface_max
+        at = [other.error.surface_max_at]
+        at += [p for p in places if p not in at]
+        for place in at:
+            if (
+                surface_distance_bound(self.target.surface_samples, self.surface_samples, place)
+                >= limit
+            ):
+                return False
         return self.error.score < other.error.score
+
+    @property
+    def measured(self) -> bool:
+        """Whether the surface distance (:attr:`error`) has been measured yet."""
+        return "error" in self.__dict__
 
     @cached_property
     def boundary_max(self) -> float:
