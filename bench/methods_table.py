@@ -14,9 +14,11 @@ surface distance the sheet's flat solid ends alone would leave, were all else on
 the target; an estimate, not a bound: the 3D model, whose solid ends tilt, can
 come in below it). Time: in-process design time of the
 method, verification included, median of the repeats (default 3; 1 with the 3D
-model), and as a ratio to the affine method's in the same run (where it made one). ``auto`` tries
-affine, local and optimize in turn, stops at the first within the default
-tolerance (3 % surface distance), else keeps the closest.
+model; the methods take turns, one design each per round, so that a shared
+machine's load falls on them alike), and as a ratio to the affine method's in
+the same run (where it made one). ``auto`` tries affine, local and optimize in
+turn, stops at the first within the default tolerance (3 % surface distance),
+else keeps the closest.
 """
 
 from __future__ import annotations
@@ -57,20 +59,30 @@ def main() -> None:
         target = load_document(path, {"end_ribbon_width": args.end_ribbon_width})
         if isinstance(target, PrecursorSpec | StackSpec):
             continue  # sheets laid out as they are (the wave, the flower): no inverse method
-        base = None
-        for method in args.methods.split(","):
-            times = []
-            try:
-                for _ in range(repeats):
-                    t0 = time.perf_counter()
-                    d = make_design(target, Options(method=method, **options))
-                    times.append(time.perf_counter() - t0)
-            except DesignError as exc:
-                print(f"| {path.stem} | {method} | refused: {str(exc)[:70]}... | | | | | |")
+        methods = args.methods.split(",")
+        # Round-robin over the methods, one design each per round, so that a
+        # shared machine's load falls on every method alike and their ratio holds.
+        designs: dict[str, object] = {}
+        refusals: dict[str, str] = {}
+        times: dict[str, list[float]] = {method: [] for method in methods}
+        for _ in range(repeats):
+            for method in methods:
+                if method in refusals:
+                    continue
+                t0 = time.perf_counter()
+                try:
+                    designs[method] = make_design(target, Options(method=method, **options))
+                except DesignError as exc:
+                    refusals[method] = str(exc)
+                    continue
+                times[method].append(time.perf_counter() - t0)
+        base = statistics.median(times["affine"]) if times.get("affine") else None
+        for method in methods:
+            if method in refusals:
+                print(f"| {path.stem} | {method} | refused: {refusals[method][:70]}... | | | | | |")
                 continue
-            t = statistics.median(times)
-            if method == "affine":
-                base = t
+            d = designs[method]
+            t = statistics.median(times[method])
             e = d.verification.error
             floor = 100.0 * d.verification.end_floor / d.verification.target.length
             label = method if method != "auto" else f"auto ({d.mapping.method})"
