@@ -93,7 +93,7 @@ fig3: $(STAMP)
 	$(BIN)/python bench/fig3_curvature.py $(OUT)/fig3.png $(OUT)/fig3.csv
 
 # The gripper's design rule: closing angle against k_bo and strain, 3D model, beside
-# the paper's Fig. 7 (about ten minutes); writes out/gripper-rule.{csv,png}: copy
+# the paper's Fig. 7 (about 45 minutes); writes out/gripper-rule.{csv,png}: copy
 # them to docs/ on purpose.
 gripper-rule: $(STAMP)
 	mkdir -p $(OUT)

@@ -1,8 +1,8 @@
 """The gripper's design rule: closing angle against k_bo and strain, 3D model.
 
 Run:  .venv/bin/python bench/gripper_rule.py OUT_STEM [--k-bo 0.4,0.5,...] [--strains 0.1,0.2,0.3]
-      (make gripper-rule: OUT_STEM = out/gripper-rule; about 20 minutes, 13 of them
-      the 3D model failing to follow k_bo = 2 past eps = 0.19)
+      (make gripper-rule: OUT_STEM = out/gripper-rule; about 45 minutes, most of them
+      k_bo = 1.25 and 2 in steps that shrink as the 3D model nears where it stops)
       .venv/bin/python bench/gripper_rule.py OUT_STEM --chart-only  (redraw OUT_STEM.png
       from OUT_STEM.csv)
 
