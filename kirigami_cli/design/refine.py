@@ -2,13 +2,8 @@
 
 The paper notes that high accuracy "will need local optimization of the boundary
 curve". We start from the affine precursor, first slide its slit grid along X
-(``GRID_OFFSETS`` offsets over one pitch; the grid is centred on the sheet, which
-on a sheet with one round and one pointed end leaves the round end solid for up
-to a pitch more than it needs) to the offset of lowest surface distance (an
-offset already farther, at the best one's or another measured offset's worst
-place, is turned down by a lower bound, :meth:`Verification.closer_than`,
-without its own surface distance), then
-adjust
+(``GRID_OFFSETS`` offsets over one pitch, :func:`~kirigami_cli.design.grid_slide.slide_grid`)
+to the offset of lowest surface distance, then adjust
 
 * its half-width profile, ``Y(x) = Y_0(x) exp(sum_k a_k phi_k(x))`` with piecewise
   linear hat functions ``phi_k`` on ``nodes`` stations along X (the exponential
@@ -74,6 +69,7 @@ import numpy as np
 
 from kirigami_cli import progress
 from kirigami_cli.defaults import BOUNDARY_SAMPLES, OPTIMIZE_STATIONS
+from kirigami_cli.design.grid_slide import slide_grid
 from kirigami_cli.design.refinement import Refinement
 from kirigami_cli.design.verify import TargetShape, Verification, verify
 from kirigami_cli.errors import ConvergenceError, DesignError
@@ -264,25 +260,8 @@ def refine(
         except ConvergenceError:
             return None
 
-    # The slit grid is centred on the sheet; on a sheet whose two ends differ (a
-    # round end and a point) that leaves the round end solid for up to a pitch
-    # more than needed. Slide the grid along X for the lowest surface distance.
-    grid = np.array([s.x for s in start.slits])
-    slid, slid_check = start, first
+    slid, slid_check = slide_grid(attempt, outline, strain, start, first, GRID_OFFSETS)
     graded = None
-    # where each offset measured had its largest distance: a neighbouring offset
-    # is likely as far there, which a bound says without its surface distance
-    worst_places = [first.error.surface_max_at]
-    for offset in np.linspace(-0.5, 0.5, GRID_OFFSETS) * start.pitch:
-        if offset == 0.0:
-            continue
-        got = attempt(outline, grid + offset, strain, first.prediction)
-        if got is None:
-            continue
-        if got[2].closer_than(slid_check, worst_places[::-1]):
-            slid, _, slid_check = got
-        if got[2].measured:
-            worst_places.append(got[2].error.surface_max_at)
     slit_frac = (np.array([s.x for s in slid.slits]) - x0) / (x1 - x0)
     basis = _hats(upper0[:, 0], np.linspace(x0, x1, nodes))
     apex = first.predicted_apex()
