@@ -28,7 +28,7 @@ import statistics
 import time
 from pathlib import Path
 
-from kirigami_cli.design.pipeline import Options, make_design
+from kirigami_cli.design.pipeline import Design, Options, make_design
 from kirigami_cli.design.target import PrecursorSpec, StackSpec
 from kirigami_cli.errors import DesignError
 from kirigami_cli.io.documents import load_document
@@ -62,7 +62,7 @@ def main() -> None:
         methods = args.methods.split(",")
         # Round-robin over the methods, one design each per round, so that a
         # shared machine's load falls on every method alike and their ratio holds.
-        designs: dict[str, object] = {}
+        designs: dict[str, Design] = {}
         refusals: dict[str, str] = {}
         times: dict[str, list[float]] = {method: [] for method in methods}
         for _ in range(repeats):

@@ -120,9 +120,8 @@ class Verification:
         if other.target is not self.target:
             raise ValueError("closer_than compares two predictions of the same target")
         limit = other.error.surface_max
-        at = [other.error.surface_max_at]
-        at += [p for p in places if p not in at]
-        for place in at:
+        # each place once, other's own first
+        for place in dict.fromkeys([other.error.surface_max_at, *places]):
             if (
                 surface_distance_bound(self.target.surface_samples, self.surface_samples, place)
                 >= limit
