@@ -461,6 +461,49 @@ def test_auto_solves_no_sheet_twice_in_the_correcting_model(monkeypatch, small_o
     assert len(set(solves)) == len(solves)
 
 
+def test_auto_solves_and_measures_the_affine_start_once_in_the_energy_model(
+    monkeypatch, small_optimize
+):
+    """In the energy model optimize's search starts from the very sheet and strain
+    that auto's affine check has solved and measured: it takes that check (and the
+    target's surface samples) instead of solving and measuring them again, and
+    the design is the one optimize makes alone."""
+    from kirigami_cli.design import verify as verify_module
+    from kirigami_cli.mechanics import forward as forward_module
+
+    real_predict = forward_module.predict
+    real_mesh = verify_module.target_surface_mesh
+    solves, target_meshes = [], []
+
+    def counted_predict(precursor, strain, **kw):
+        solves.append(pipeline._sheet_key(precursor, strain))
+        return real_predict(precursor, strain, **kw)
+
+    def counted_mesh(*args, **kw):
+        target_meshes.append(1)
+        return real_mesh(*args, **kw)
+
+    monkeypatch.setattr(forward_module, "predict", counted_predict)
+    monkeypatch.setattr(verify_module, "target_surface_mesh", counted_mesh)
+    target = load_target(DROPLET)
+    design = make_design(target, _opts(method="auto", tolerance=0.01))
+    assert [t["method"] for t in design.report["methods_tried"]] == [
+        "affine",
+        "local",
+        "optimize",
+    ]
+    mp = affine_mapping(target)
+    start = pipeline._builder(target, mp.outline)(mp.outline)
+    # the start solved once (by affine's check), the optimizer's trials after it
+    assert solves.count(pipeline._sheet_key(start, mp.eps_re)) == 1 and len(solves) > 3
+    assert len(target_meshes) == 1
+    alone = make_design(target, _opts(method="optimize"))
+    assert design.mapping.method == "optimize"
+    assert np.array_equal(design.precursor.outline, alone.precursor.outline)
+    assert design.mapping.eps_re == alone.mapping.eps_re
+    assert design.report["notes"][:-1] == alone.report["notes"]
+
+
 def test_the_stations_and_polish_options_reach_the_optimizer(monkeypatch):
     seen = {}
     real = refine_module.refine

@@ -208,6 +208,46 @@ def test_a_search_whose_every_candidate_fails_returns_the_start(setup):
     assert result.evaluations == 1 + len(calls) >= 2  # the start, then every failed trial
 
 
+def test_a_given_start_is_taken_as_it_is_and_the_result_is_the_same(setup, run):
+    """The caller's own check of the start (auto's affine design) replaces the
+    start's solve: one verification fewer, the same result and the same count."""
+    shape, mp, build, kwargs = setup
+    result, _, verifies = run
+    start = build(mp.outline)
+    check = verify(shape, start, mp.eps_re, **kwargs)
+    seen = []
+
+    def recording_verify(target, precursor, strain, **kw):
+        seen.append(precursor)
+        return verify(target, precursor, strain, **kw)
+
+    with pytest.MonkeyPatch.context() as mpatch:
+        mpatch.setattr(refine_module, "verify", recording_verify)
+        given = refine(
+            shape, mp.outline, mp.eps_re, build, given_start=(start, check), **BUDGET, **kwargs
+        )
+    assert len(seen) == len(verifies) - 1
+    assert given.history == result.history and given.evaluations == result.evaluations
+    np.testing.assert_array_equal(given.precursor.outline, result.precursor.outline)
+    assert given.strain == result.strain
+
+
+def test_a_given_start_must_be_the_energy_models_check_of_this_target(setup):
+    shape, mp, build, kwargs = setup
+    start = build(mp.outline)
+    other_shape = TargetShape(shape.backbone, shape.upper, shape.m)
+    wrong = {
+        "another target object": verify(other_shape, start, mp.eps_re, **kwargs),
+        "another model": verify(shape, start, mp.eps_re, model="kinematic", **kwargs),
+        "another strain": verify(shape, start, 0.9 * mp.eps_re, **kwargs),
+    }
+    for check in wrong.values():
+        with pytest.raises(ValueError, match="given_start must be the energy model's"):
+            refine(
+                shape, mp.outline, mp.eps_re, build, given_start=(start, check), **BUDGET, **kwargs
+            )
+
+
 def test_an_unpredictable_start_is_a_design_error(setup):
     shape, mp, build, kwargs = setup
     with pytest.raises(DesignError):

@@ -276,12 +276,40 @@ def verify_design(design: Design, boundary_samples: int = BOUNDARY_SAMPLES):
     )
 
 
-def _run_method(target: Target, method: str, opts: Options, solved: dict | None = None):
+@dataclass
+class _Shared:
+    """What the methods of one ``auto`` design share, so that none is done twice.
+
+    Attributes
+    ----------
+    shapes : dict
+        The target in the comparison's form (a ``TargetShape``) by its curves: one
+        object for every method, its surface samples made once.
+    checks : dict
+        Verifications by model, sheet and strain (:func:`_sheet_key`): optimize
+        starts from affine's sheet, which affine's check has already solved and
+        measured, in the energy model its search starts from and in the 3D model
+        that corrects it.
+    """
+
+    shapes: dict = field(default_factory=dict)
+    checks: dict = field(default_factory=dict)
+
+    def shape(self, shape):
+        """The first ``TargetShape`` seen with the same curves as ``shape``, or it."""
+        key = b"".join(
+            np.ascontiguousarray(a, dtype=float).tobytes() + repr(np.shape(a)).encode()
+            for a in (shape.backbone, shape.upper, shape.m)
+        )
+        return self.shapes.setdefault(key, shape)
+
+
+def _run_method(target: Target, method: str, opts: Options, shared: _Shared | None = None):
     """One inverse method: (mapping, precursor, verification or None, notes).
 
-    ``solved`` holds verifications by sheet and strain (:func:`_sheet_key`) across
-    the methods of one design: optimize's correcting model does not solve again
-    a sheet the affine method's check already has (its start).
+    ``shared`` (:class:`_Shared`) carries the target's shape and the
+    verifications across the methods of one design: optimize does not solve
+    again the start that the affine method's check already has.
 
     Raises :class:`MethodRefused` if the method's mapping does not exist for the
     target (or needs too little strain); other failures (fabrication, the forward
@@ -302,6 +330,8 @@ def _run_method(target: Target, method: str, opts: Options, solved: dict | None 
     from kirigami_cli.geometry.outline import upper_half
 
     shape = TargetShape(mapping.backbone, upper_half(mapping.boundary), mapping.m)
+    if shared is not None:
+        shape = shared.shape(shape)
     kwargs = _material_kwargs(target)
     if method == "optimize":
         from kirigami_cli.design.refine import refine
@@ -316,9 +346,9 @@ def _run_method(target: Target, method: str, opts: Options, solved: dict | None 
                 return not sheet_contacts(check.prediction, precursor, target.sheet.thickness)
 
             def correct_with(precursor, eps):
-                key = _sheet_key(precursor, eps)
-                if solved is not None and key in solved:
-                    return solved[key]
+                key = (opts.verify_model, _sheet_key(precursor, eps))
+                if shared is not None and key in shared.checks:
+                    return shared.checks[key]
                 return verify(
                     shape,
                     precursor,
@@ -329,11 +359,18 @@ def _run_method(target: Target, method: str, opts: Options, solved: dict | None 
                     **kwargs,
                 )
 
+        given_start = None
+        if shared is not None and opts.verify_model == "energy":
+            start = build(mapping.outline)
+            start_check = shared.checks.get(("energy", _sheet_key(start, mapping.eps_re)))
+            if start_check is not None:
+                given_start = (start, start_check)
         result = refine(
             shape,
             mapping.outline,
             mapping.eps_re,
             build,
+            given_start=given_start,
             boundary_samples=opts.boundary_samples,
             correct_with=correct_with,
             admissible=admissible,
@@ -363,8 +400,8 @@ def _run_method(target: Target, method: str, opts: Options, solved: dict | None 
         grip_size=opts.grip_size,
         **kwargs,
     )
-    if solved is not None and opts.verify_model != "energy":
-        solved[_sheet_key(precursor, mapping.eps_re)] = check
+    if shared is not None:
+        shared.checks[(opts.verify_model, _sheet_key(precursor, mapping.eps_re))] = check
     return mapping, precursor, check, notes
 
 
@@ -387,12 +424,12 @@ def _auto(target: Target, opts: Options) -> Design:
     """
     tried: list[dict] = []
     candidates: list[tuple] = []
-    solved: dict = {}  # the methods' checks by sheet: optimize starts at affine's
+    shared = _Shared()  # optimize starts at affine's sheet, already checked
     for method in ("affine", "local", "optimize"):
         progress.report(f"auto: trying {method}")
         try:
             mapping, precursor, check, notes = _run_method(
-                target, method, replace(opts, verify=True), solved
+                target, method, replace(opts, verify=True), shared
             )
         except (MethodRefused, ConvergenceError) as exc:
             # the method cannot handle the target, or its verification did not

@@ -152,6 +152,7 @@ def refine(
     admissible=None,
     polish: int = 0,
     try_graded: bool = False,
+    given_start: tuple[Precursor, Verification] | None = None,
 ) -> Refinement:
     """Refine a precursor so its energy-model prediction meets the target.
 
@@ -194,6 +195,12 @@ def refine(
         higher than the start's (:func:`better`); a correction's trials then keep
         its slits. One solve, and ``GRADED_POLISH`` more where the graded layout is
         closer but its outline error above the start's.
+    given_start : (Precursor, Verification), optional
+        The start's sheet (``build(outline)``) and its energy-model verification
+        at ``strain`` against ``target`` (this very object), where the caller has
+        them (``auto``, from its affine design): used instead of laying and
+        solving the start again. It still counts as the start's one solve in
+        :attr:`Refinement.evaluations`, so that the report is the same either way.
 
     Raises
     ------
@@ -224,8 +231,16 @@ def refine(
 
     upper0 = upper_half(outline)
     x0, x1 = float(upper0[0, 0]), float(upper0[-1, 0])
-    start = build(outline)
-    first = predicted(start, strain)
+    if given_start is None:
+        start = build(outline)
+        first = predicted(start, strain)
+    else:
+        start, first = given_start
+        if first.target is not target or first.model != "energy" or first.strain != strain:
+            raise ValueError(
+                "given_start must be the energy model's verification of the start "
+                "against this target at this strain"
+            )
     evaluations = [1]
 
     def better(check: Verification, than: Verification = first, outline=None) -> bool:
