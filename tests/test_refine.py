@@ -17,7 +17,8 @@ from kirigami_cli.design import refine as refine_module
 from kirigami_cli.design.inverse import affine_mapping
 from kirigami_cli.design.pipeline import Options, make_design
 from kirigami_cli.design.refine import refine
-from kirigami_cli.design.refine_notes import refine_notes
+from kirigami_cli.design.refine_notes import refine_notes, search_note
+from kirigami_cli.design.refinement import SearchOutcome
 from kirigami_cli.design.verify import TargetShape, verify
 from kirigami_cli.errors import DesignError, KirigamiError
 from kirigami_cli.geometry.outline import upper_half
@@ -133,6 +134,68 @@ def test_evaluations_count_the_start_the_grid_slides_and_the_candidates(run):
     keys = {(c[0].tobytes(), c[1].tobytes()) for c in candidates}
     assert len(keys) == len(candidates)
     assert len(slides) == refine_module.GRID_OFFSETS - 1
+
+
+def test_the_search_outcome_counts_its_solves_and_judges_its_result(setup, run):
+    shape, mp, build, kwargs = setup
+    result, builds, verifies = run
+    laid = [b for b in builds if b[1] is not None]
+    search = result.search
+    # without graded ends every trial after the grid's slide is the search's
+    assert search.solves == len(laid) - (refine_module.GRID_OFFSETS - 1)
+    start = verify(shape, build(mp.outline), mp.eps_re, **kwargs)
+    assert search.start_boundary_max == start.boundary_max
+    # the search's result is the last sheet it solved at its final parameters:
+    # its scores are those of a verification recorded during the run
+    scores = {round(v[2].error.score, 9) for v in verifies if "error" in v[2].__dict__}
+    assert round(search.score, 9) in scores
+    assert search.verdict in ("kept", "farther", "outline")
+    if search.verdict == "kept":
+        assert result.history[1] <= search.score + 1e-12
+    elif search.verdict == "outline":
+        assert search.boundary_max > search.start_boundary_max
+
+
+class _Judged:
+    """A verification stand-in with a surface distance and an outline error."""
+
+    def __init__(self, score, outline):
+        from types import SimpleNamespace
+
+        self.error = SimpleNamespace(score=score)
+        self.boundary_max = outline
+
+
+def test_a_search_outcome_names_what_optimize_went_on_from():
+    start, slid, searched = _Judged(9.0, 3.0), _Judged(7.3, 3.0), _Judged(6.5, 2.9)
+    judge = SearchOutcome.judge
+    kept = judge(52, searched, searched, start)
+    farther = judge(52, _Judged(10.2, 2.9), slid, start)
+    outline = judge(66, _Judged(6.0, 3.5), start, start)
+    unsolved = judge(40, None, start, start)
+    assert [o.verdict for o in (kept, farther, outline, unsolved)] == [
+        "kept",
+        "farther",
+        "outline",
+        "unsolved",
+    ]
+    assert (farther.rival, farther.rival_score) == ("the slid slit grid", 7.3)
+    assert (outline.rival, outline.rival_score) == ("the affine start", 9.0)
+    assert search_note(kept) == (
+        "its outline search (52 solves) reached 6.50 % of length: went on from that sheet"
+    )
+    assert search_note(farther) == (
+        "its outline search (52 solves) reached 10.20 % of length, no closer: went on "
+        "from the slid slit grid (7.30 %)"
+    )
+    assert search_note(outline) == (
+        "its outline search (66 solves) reached 6.00 % of length, but its outline error "
+        "3.5 mm is above the start's 3 mm: went on from the affine start (9.00 %)"
+    )
+    assert search_note(unsolved) == (
+        "its outline search (40 solves) ended on a sheet the energy model cannot solve: "
+        "went on from the affine start (9.00 %)"
+    )
 
 
 def test_the_grid_slides_whole_then_stays_frozen_relative_to_the_grips(setup, run):
@@ -399,9 +462,10 @@ def test_the_report_notes_say_what_the_search_and_the_correction_did(corrected):
         notes[0].startswith(f"searched {result.evaluations} energy-model solves")
     )
     assert f"{energy[0]:.2f}" in notes[0]
+    assert notes[1] == search_note(result.search)
     # the kinematic stand-in's first correction is no better: one round
     assert len(accurate) == 2 and result.verification.error.score == accurate[0]
-    assert notes[1] == (
+    assert notes[2] == (
         "corrected against the kinematic model (defect correction, 1 round, 2 solves): "
         f"surface distance {accurate[0]:.2f} -> {accurate[1]:.2f} % of length in that "
         "model; none better: kept the uncorrected sheet"
@@ -444,7 +508,7 @@ def test_correction_rounds_go_on_from_the_kept_sheet_until_one_does_not_improve(
     assert not np.array_equal(outlines[2], outlines[1])
     assert not np.array_equal(outlines[1], outlines[0])
     notes = refine_notes(result, "test")
-    assert notes[1] == (
+    assert notes[2] == (
         "corrected against the test model (defect correction, 2 rounds, 3 solves): "
         "surface distance " + " -> ".join(f"{h:.2f}" for h in accurate) + " % of length "
         "in that model; kept round 1's sheet"
@@ -515,12 +579,12 @@ def test_the_start_is_kept_where_the_correcting_model_finds_it_better(setup, at_
     if kept_start:
         assert result.strain == mp.eps_re
     notes = refine_notes(result, "stand-in")
-    assert notes[1].endswith(
+    assert notes[2].endswith(
         "the best of them lost to the affine start (below)"
         if kept_start
         else "kept round 1's sheet"
     )
-    assert notes[2] == (
+    assert notes[3] == (
         f"the affine start in the stand-in model: {at_start[0]:.2f} % "
         "of length: "
         + (

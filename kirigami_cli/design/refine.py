@@ -1,64 +1,59 @@
 """The ``optimize`` inverse method: reshape the precursor until its prediction matches.
 
-The paper notes that high accuracy "will need local optimization of the boundary
-curve". We start from the affine precursor, first slide its slit grid along X
-(``GRID_OFFSETS`` offsets over one pitch, :func:`~kirigami_cli.design.grid_slide.slide_grid`)
-to the offset of lowest surface distance, then adjust
+The paper notes that high accuracy "will need local optimization of the boundary curve". We
+start from the affine precursor, first slide its slit grid along X (``GRID_OFFSETS`` offsets
+over one pitch, :func:`~kirigami_cli.design.grid_slide.slide_grid`) to the offset of lowest
+surface distance, then adjust
 
-* its half-width profile, ``Y(x) = Y_0(x) exp(sum_k a_k phi_k(x))`` with piecewise
-  linear hat functions ``phi_k`` on ``nodes`` stations along X (the exponential
-  keeps pointed ends pointed and the outline positive), and
-* the strain, ``eps = eps_0 exp(b)``, with the precursor's X rescaled so that the
-  stretched sheet keeps the target's grip-to-grip length,
+* its half-width profile, ``Y(x) = Y_0(x) exp(sum_k a_k phi_k(x))`` with piecewise linear
+  hat functions ``phi_k`` on ``nodes`` stations along X (the exponential keeps pointed ends
+  pointed and the outline positive), and
+* the strain, ``eps = eps_0 exp(b)``, with the precursor's X rescaled so that the stretched
+  sheet keeps the target's grip-to-grip length,
 
-minimising, by scipy's trust-region least squares (its Jacobian by forward
-differences, each trial solved from the equilibrium of the point it steps from,
-not from the flat sheet), the deviation of the
-energy-model prediction from the target at fixed stations: the ribbon apexes
-from the backbone (front view) and the deformed outline from the target's
-(top view), the two parts of the surface error a straight-ribbon sheet can
-trade against each other. The slit positions are frozen during the search
-(relative to the grips), so no ribbon appears or vanishes between two
-evaluations: the residual stays continuous in the parameters.
+minimising, by scipy's trust-region least squares (its Jacobian by forward differences, each
+trial solved from the equilibrium of the point it steps from, not from the flat sheet), the
+deviation of the energy-model prediction from the target at fixed stations: the ribbon
+apexes from the backbone (front view) and the deformed outline from the target's (top view),
+the two parts of the surface error a straight-ribbon sheet can trade against each other. The
+slit positions are frozen during the search (relative to the grips), so no ribbon appears or
+vanishes between two evaluations: the residual stays continuous in the parameters.
 
 Last, where the target file leaves the ribbon widths to the method (no
-``end_ribbon_width``), the result's outline is laid once more with graded ends
-(narrower ribbons beyond the constant pitch, down to ``GRADED_END_SHARE`` of the
-width), which shortens the solid ends, and that sheet is kept if it is closer.
-Where it is closer but its outline error a hair above the start's (the narrower
-end ribbons move the ends' outline), a short polish (``GRADED_POLISH`` solves,
-below) with the graded slits looks for one as close whose outline error is not.
+``end_ribbon_width``), the result's outline is laid once more with graded ends (narrower
+ribbons beyond the constant pitch, down to ``GRADED_END_SHARE`` of the width), which
+shortens the solid ends, and that sheet is kept if it is closer. Where it is closer but its
+outline error a hair above the start's (the narrower end ribbons move the ends' outline), a
+short polish (``GRADED_POLISH`` solves, below) with the graded slits looks for one as close
+whose outline error is not.
 
 The search is judged by the headline error, the surface distance
-(:attr:`~kirigami_cli.design.metrics.ShapeError.score`): its result is kept only
-if its surface distance is lower than the start's and its outline error not
-higher; otherwise the start is returned.
+(:attr:`~kirigami_cli.design.metrics.ShapeError.score`): its result is kept only if its
+surface distance is lower than the start's and its outline error not higher; otherwise the
+start is returned.
 
-With a ``polish`` budget, a derivative-free search (Nelder-Mead, the same
-parameters) of the surface distance itself follows, from the best sheet so far,
-its outline error held to the start's. The least squares fit the parts of the
-surface error the sheet's outline moves; the polish the headline itself, which
-is a maximum (not smooth) and costs a surface distance per trial: about five
-least-squares trials each, for tenths of a % of length on the bench targets
-(README), so it is off by default.
+With a ``polish`` budget, a derivative-free search (Nelder-Mead, the same parameters) of the
+surface distance itself follows, from the best sheet so far, its outline error held to the
+start's. The least squares fit the parts of the surface error the sheet's outline moves; the
+polish the headline itself, which is a maximum (not smooth) and costs a surface distance per
+trial: about five least-squares trials each, for tenths of a % of length on the bench
+targets (README), so it is off by default.
 
-Given a more accurate model (the 3D one), rounds of defect correction follow: the
-accurate model's deviation at the energy optimum minus the energy model's is
-added to the residual, the energy-model search runs again from the optimum, and
-the accurate model checks the result, which is kept only if it is better there
-(closer to the target than the last kept sheet, its outline error no higher than
-the uncorrected optimum's); from a kept sheet the next round corrects again with
-the defect measured there, up to ``CORRECTION_ROUNDS``, stopping at the first
-round that does not improve. Last, where the energy search moved away from the
-start, the accurate model checks the start as well and the start is returned
-unless the result beats it there (lower surface distance, outline error no higher), or,
-where the rounds went on with graded ends, the sheet at a constant pitch checked beside
-them does: so optimize is never worse than its start in the model that verifies it. A sheet whose
-ribbons touch in the accurate model (which would refuse the design) is never kept
-over one whose ribbons do not (``admissible``).
-Each search costs energy-model solves (a few ms); each round one solve of the
-accurate model (seconds to minutes), the energy optimum's check one more, the
-start's another.
+Given a more accurate model (the 3D one), rounds of defect correction follow: the accurate
+model's deviation at the energy optimum minus the energy model's is added to the residual,
+the energy-model search runs again from the optimum, and the accurate model checks the
+result, which is kept only if it is better there (closer to the target than the last kept
+sheet, its outline error no higher than the uncorrected optimum's); from a kept sheet the
+next round corrects again with the defect measured there, up to ``CORRECTION_ROUNDS``,
+stopping at the first round that does not improve. Last, where the energy search moved away
+from the start, the accurate model checks the start as well and the start is returned unless
+the result beats it there (lower surface distance, outline error no higher), or, where the
+rounds went on with graded ends, the sheet at a constant pitch checked beside them does: so
+optimize is never worse than its start in the model that verifies it. A sheet whose ribbons
+touch in the accurate model (which would refuse the design) is never kept over one whose
+ribbons do not (``admissible``). Each search costs energy-model solves (a few ms); each
+round one solve of the accurate model (seconds to minutes), the energy optimum's check one
+more, the start's another.
 """
 
 from __future__ import annotations
@@ -70,9 +65,10 @@ import numpy as np
 from kirigami_cli import progress
 from kirigami_cli.defaults import BOUNDARY_SAMPLES, OPTIMIZE_STATIONS
 from kirigami_cli.design.grid_slide import slide_grid
-from kirigami_cli.design.refinement import Refinement
+from kirigami_cli.design.refinement import Refinement, SearchOutcome
 from kirigami_cli.design.verify import TargetShape, Verification, verify
 from kirigami_cli.errors import ConvergenceError, DesignError
+from kirigami_cli.geometry.curves import hat_functions
 from kirigami_cli.geometry.outline import close_upper_half, upper_half
 from kirigami_cli.geometry.precursor import Precursor
 from kirigami_cli.tolerances import IMPROVEMENT_RTOL
@@ -128,12 +124,6 @@ def _checked(correct_with, precursor: Precursor, eps: float):
         return correct_with(precursor, eps)
     except (ConvergenceError, DesignError):
         return None
-
-
-def _hats(x: np.ndarray, nodes: np.ndarray) -> np.ndarray:
-    """Piecewise-linear hat functions, shape (len(x), len(nodes)); they sum to 1."""
-    eye = np.eye(len(nodes))
-    return np.column_stack([np.interp(x, nodes, eye[k]) for k in range(len(nodes))])
 
 
 def refine(
@@ -278,7 +268,7 @@ def refine(
     slid, slid_check = slide_grid(attempt, outline, strain, start, first, GRID_OFFSETS)
     graded = None
     slit_frac = (np.array([s.x for s in slid.slits]) - x0) / (x1 - x0)
-    basis = _hats(upper0[:, 0], np.linspace(x0, x1, nodes))
+    basis = hat_functions(upper0[:, 0], np.linspace(x0, x1, nodes))
     apex = first.predicted_apex()
     stations = np.linspace(apex[0, 0], apex[-1, 0], 3 * len(apex))
     z_target = np.interp(stations, target.backbone[:, 0], target.backbone[:, 1])
@@ -399,6 +389,7 @@ def refine(
         return min(kept, key=lambda gp: gp[0][2].error.score) if kept else None
 
     p0 = np.zeros(nodes + 1)
+    spent0 = evaluations[0]
     p_found = search(p0)
     # the better of the slid grid and the outline search, if either beats the start
     searched = candidate(p_found)
@@ -407,6 +398,7 @@ def refine(
     pre, eps, check, p_best = start, strain, first, p0
     if found:
         (pre, eps, check), p_best = min(found, key=lambda cp: cp[0][2].error.score)
+    outcome = SearchOutcome.judge(evaluations[0] - spent0, searched and searched[2], check, first)
 
     def relaid(pre: Precursor, check: Verification, graded: bool):
         """The sheet with its slits laid afresh at its outline, so the cut file
@@ -473,9 +465,16 @@ def refine(
         polished = (before, check.error.score, evaluations[0] - spent)
     history = (first.error.score, check.error.score) if found else (first.error.score,)
     if correct_with is None:
-        kept_graded = graded if len(pre.slits) > len(start.slits) else None
+        graded = graded if len(pre.slits) > len(start.slits) else None
         return Refinement(
-            pre, eps, check, history, evaluations[0], polished=polished, graded=kept_graded
+            pre,
+            eps,
+            check,
+            history,
+            evaluations[0],
+            polished=polished,
+            graded=graded,
+            search=outcome,
         )
 
     # Defect correction (output space mapping): the accurate model's deviation from
@@ -566,6 +565,7 @@ def refine(
             polished=polished,
             graded=graded if len(sheet[0].slits) > len(start.slits) else None,
             graded_accurate=graded_accurate,
+            search=outcome,
         )
 
     if kept[0] is start or pre is start:

@@ -26,6 +26,8 @@ def refine_notes(result, verify_model: str) -> list[str]:
             f"to the target than the affine start (surface distance "
             f"{searched[0]:.2f} % of length): kept it"
         ]
+    if result.search is not None:
+        notes.append(search_note(result.search))
     if result.graded is not None:
         widths = [r.width for r in result.precursor.ribbons]
         notes.append(
@@ -92,3 +94,21 @@ def refine_notes(result, verify_model: str) -> list[str]:
             )
         )
     return notes
+
+
+def search_note(search) -> str:
+    """What the least-squares outline search (a
+    :class:`~kirigami_cli.design.refinement.SearchOutcome`) reached, in words."""
+    spent = f"its outline search ({search.solves} solves)"
+    went_on = f"went on from {search.rival} ({search.rival_score:.2f} %)"
+    if search.verdict == "unsolved":
+        return f"{spent} ended on a sheet the energy model cannot solve: {went_on}"
+    reached = f"{spent} reached {search.score:.2f} % of length"
+    if search.verdict == "kept":
+        return f"{reached}: went on from that sheet"
+    if search.verdict == "outline":
+        return (
+            f"{reached}, but its outline error {search.boundary_max:.3g} mm is above the "
+            f"start's {search.start_boundary_max:.3g} mm: {went_on}"
+        )
+    return f"{reached}, no closer: {went_on}"

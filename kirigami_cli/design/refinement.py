@@ -7,9 +7,62 @@ correction rounds did on the way, for the report's notes
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from typing import NamedTuple
 
 from kirigami_cli.design.verify import Verification
 from kirigami_cli.geometry.precursor import Precursor
+
+
+class SearchOutcome(NamedTuple):
+    """What the least-squares outline search reached, and whether optimize went on
+    from it.
+
+    Attributes
+    ----------
+    solves : int
+        Energy-model solves the search spent.
+    score : float or None
+        Its result's surface distance (% of length, energy model); None where the
+        forward model could not solve that sheet.
+    boundary_max : float or None
+        Its result's outline error (mm).
+    verdict : str
+        ``"kept"`` (optimize went on from it), ``"outline"`` (its outline error is
+        above the start's), ``"farther"`` (no closer than ``rival``) or
+        ``"unsolved"``.
+    rival : str
+        What optimize went on from instead: ``"the slid slit grid"`` or ``"the
+        affine start"`` (or the search's result itself, where kept).
+    rival_score : float
+        That sheet's surface distance (% of length).
+    start_boundary_max : float
+        The start's outline error (mm), the search's limit.
+    """
+
+    solves: int
+    score: float | None
+    boundary_max: float | None
+    verdict: str
+    rival: str
+    rival_score: float
+    start_boundary_max: float
+
+    @classmethod
+    def judge(cls, solves, searched, chosen, start) -> SearchOutcome:
+        """The outcome of a search whose result's verification is ``searched`` (None
+        where unsolved), where optimize went on from the sheet verified as ``chosen``
+        (the search's result, the slid grid or the ``start``)."""
+        rival = "the affine start" if chosen is start else "the slid slit grid"
+        common = (rival, chosen.error.score, start.boundary_max)
+        if searched is None:
+            return cls(solves, None, None, "unsolved", *common)
+        if searched is chosen:
+            verdict = "kept"
+        elif searched.boundary_max > start.boundary_max:
+            verdict = "outline"
+        else:
+            verdict = "farther"
+        return cls(solves, searched.error.score, searched.boundary_max, verdict, *common)
 
 
 @dataclass(frozen=True)
@@ -56,6 +109,8 @@ class Refinement:
         both layouts: its surface distance of the graded sheet and of the one at
         a constant pitch (% of length), and whether the graded one went on to the
         correction's rounds (the closer, or the one whose ribbons do not touch).
+    search : SearchOutcome or None
+        What the least-squares outline search reached (None: not recorded).
     """
 
     precursor: Precursor = field(repr=False)
@@ -70,3 +125,4 @@ class Refinement:
     polished: tuple[float, float, int] | None = None
     graded: tuple[float, float] | None = None
     graded_accurate: tuple[float, float, bool] | None = None
+    search: SearchOutcome | None = None

@@ -239,3 +239,11 @@ def polyline_length(points: np.ndarray) -> float:
     """Length of the polyline through ``points`` (shape (n, 2), mm)."""
     d = np.diff(np.asarray(points, float), axis=0)
     return float(np.hypot(d[:, 0], d[:, 1]).sum())
+
+
+def hat_functions(x: np.ndarray, nodes: np.ndarray) -> np.ndarray:
+    """Piecewise-linear hat functions on ``nodes`` (k,, increasing) at ``x`` (n,),
+    shape (n, k): column j is 1 at node j, 0 at the others, linear between (and
+    constant beyond the ends); the columns sum to 1."""
+    eye = np.eye(len(nodes))
+    return np.column_stack([np.interp(x, nodes, eye[j]) for j in range(len(nodes))])
