@@ -192,6 +192,9 @@ def test_a_search_outcome_names_what_optimize_went_on_from():
         "its outline search (66 solves) reached 6.00 % of length, but its outline error "
         "3.5 mm is above the start's 3 mm: went on from the affine start (9.00 %)"
     )
+    # a hair above the start's: shown with the digits that tell them apart
+    hair = judge(66, _Judged(6.0, 3.000012), start, start)
+    assert "outline error 3.00001 mm is above the start's 3 mm" in search_note(hair)
     assert search_note(unsolved) == (
         "its outline search (40 solves) ended on a sheet the energy model cannot solve: "
         "went on from the affine start (9.00 %)"

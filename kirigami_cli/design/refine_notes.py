@@ -107,8 +107,14 @@ def search_note(search) -> str:
     if search.verdict == "kept":
         return f"{reached}: went on from that sheet"
     if search.verdict == "outline":
+        # enough digits to tell the two apart, however close
+        digits = next(
+            d
+            for d in range(3, 18)
+            if f"{search.boundary_max:.{d}g}" != f"{search.start_boundary_max:.{d}g}" or d == 17
+        )
         return (
-            f"{reached}, but its outline error {search.boundary_max:.3g} mm is above the "
-            f"start's {search.start_boundary_max:.3g} mm: {went_on}"
+            f"{reached}, but its outline error {search.boundary_max:.{digits}g} mm is above "
+            f"the start's {search.start_boundary_max:.{digits}g} mm: {went_on}"
         )
     return f"{reached}, no closer: {went_on}"
