@@ -474,6 +474,17 @@ def _catches(pid: int, signum: int) -> bool:
     return bool(int(mask, 16) >> (signum - 1) & 1)
 
 
+def _signal_state(pid: int) -> str:
+    """The blocked, ignored and caught signal masks of process ``pid`` (Linux)."""
+    try:
+        status = Path(f"/proc/{pid}/status").read_text()
+    except OSError:
+        return "no /proc status"
+    return ", ".join(
+        line for line in status.splitlines() if line.startswith(("SigBlk", "SigIgn", "SigCgt"))
+    )
+
+
 def test_sigterm_through_the_command_is_one_line(tmp_path):
     """The CLI turns SIGTERM into a clean exit 143 that leaves nothing behind.
 
@@ -489,14 +500,20 @@ def test_sigterm_through_the_command_is_one_line(tmp_path):
         text=True,
     ) as proc:
         deadline = time.monotonic() + 60.0
-        while not _catches(proc.pid, signal.SIGTERM) and time.monotonic() < deadline:
+        caught = False
+        while not (caught := _catches(proc.pid, signal.SIGTERM)) and time.monotonic() < deadline:
             if proc.poll() is not None or not Path("/proc").is_dir():
                 break
             time.sleep(0.02)
         time.sleep(0.3)  # inside the design, long before any file is written
+        # what the child's signals were when the signal went (for a failure's message)
+        state = _signal_state(proc.pid)
+        running = proc.poll() is None
         proc.send_signal(signal.SIGTERM)
         _, err = proc.communicate(timeout=60)
-    assert proc.returncode == 143, err
+    assert proc.returncode == 143, (
+        f"handler seen: {caught}; running when signalled: {running}; {state}; stderr: {err}"
+    )
     assert err.strip().splitlines()[-1] == "kirigami: error: terminated by SIGTERM"
     assert not (tmp_path / "o").exists()
 
