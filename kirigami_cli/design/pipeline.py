@@ -303,6 +303,14 @@ class _Shared:
         )
         return self.shapes.setdefault(key, shape)
 
+    def known(self, model: str, precursor, eps: float):
+        """The check of ``precursor`` at ``eps`` by ``model`` made so far, or None."""
+        return self.checks.get((model, _sheet_key(precursor, eps)))
+
+    def keep(self, model: str, precursor, eps: float, check) -> None:
+        """Remember ``check``, the verification of ``precursor`` at ``eps`` by ``model``."""
+        self.checks[(model, _sheet_key(precursor, eps))] = check
+
 
 def _run_method(target: Target, method: str, opts: Options, shared: _Shared | None = None):
     """One inverse method: (mapping, precursor, verification or None, notes).
@@ -346,9 +354,9 @@ def _run_method(target: Target, method: str, opts: Options, shared: _Shared | No
                 return not sheet_contacts(check.prediction, precursor, target.sheet.thickness)
 
             def correct_with(precursor, eps):
-                key = (opts.verify_model, _sheet_key(precursor, eps))
-                if shared is not None and key in shared.checks:
-                    return shared.checks[key]
+                known = None if shared is None else shared.known(opts.verify_model, precursor, eps)
+                if known is not None:
+                    return known
                 return verify(
                     shape,
                     precursor,
@@ -362,7 +370,7 @@ def _run_method(target: Target, method: str, opts: Options, shared: _Shared | No
         given_start = None
         if shared is not None and opts.verify_model == "energy":
             start = build(mapping.outline)
-            start_check = shared.checks.get(("energy", _sheet_key(start, mapping.eps_re)))
+            start_check = shared.known("energy", start, mapping.eps_re)
             if start_check is not None:
                 given_start = (start, start_check)
         result = refine(
@@ -401,7 +409,7 @@ def _run_method(target: Target, method: str, opts: Options, shared: _Shared | No
         **kwargs,
     )
     if shared is not None:
-        shared.checks[(opts.verify_model, _sheet_key(precursor, mapping.eps_re))] = check
+        shared.keep(opts.verify_model, precursor, mapping.eps_re, check)
     return mapping, precursor, check, notes
 
 

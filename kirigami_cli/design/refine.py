@@ -465,7 +465,7 @@ def refine(
         polished = (before, check.error.score, evaluations[0] - spent)
     history = (first.error.score, check.error.score) if found else (first.error.score,)
     if correct_with is None:
-        graded = graded if len(pre.slits) > len(start.slits) else None
+        kept_graded = graded if len(pre.slits) > len(start.slits) else None
         return Refinement(
             pre,
             eps,
@@ -473,7 +473,7 @@ def refine(
             history,
             evaluations[0],
             polished=polished,
-            graded=graded,
+            graded=kept_graded,
             search=outcome,
         )
 
